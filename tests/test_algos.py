@@ -275,6 +275,11 @@ def test_ppo_gae_learns_the_toy_task(tmp_path: Path) -> None:
         "tb",
     } <= layout
     assert any(p.name.startswith("events.out.tfevents") for p in (run / "tb").iterdir())
+    # best.pt is the state whose score checkpoint.pt records as the best
+    best, last = ckpt.load_checkpoint(run / "best.pt"), ckpt.load_checkpoint(run / "checkpoint.pt")
+    assert (best["loop"]["best_success"], best["loop"]["best_return"]) == (
+        last["loop"]["best_success"], last["loop"]["best_return"])
+    assert best["trainer"]["global_step"] <= last["trainer"]["global_step"]
 
 
 def test_same_seed_same_run(tmp_path: Path) -> None:

@@ -135,8 +135,10 @@ class Trainer:
         # One Adam over both networks: Adam is per parameter, so this is two Adams with the
         # same settings, and one backward of actor_loss + critic_loss gives each network
         # exactly its own loss's gradient (the networks share nothing), in half the calls.
+        # fused=True: Adam's update as one kernel over all tensors (same arithmetic as the
+        # for-loop and foreach versions, a quarter of their time on these small networks).
         self.optim = torch.optim.Adam(
-            self.agent.parameters(), config.learning_rate, eps=1e-5, foreach=True
+            self.agent.parameters(), config.learning_rate, eps=1e-5, fused=True
         )
         self.obs_norm = ObsNormalizer(self.obs_dim, enabled=config.normalize_obs)
         self.global_step = 0  # environment steps, summed over sub-environments
@@ -153,14 +155,15 @@ class Trainer:
         """One rollout of ``num_steps`` vector steps, then ``update_epochs`` of PPO updates."""
         cfg = self.config
         shape = (cfg.num_steps, cfg.num_envs)
-        obs_buf = torch.zeros(shape + (self.obs_dim,))
+        obs_buf = torch.zeros(shape + (self.obs_dim,))  # normalised, as the networks saw them
         actions = torch.zeros(shape, dtype=torch.long)
         logprobs = torch.zeros(shape)
         values = torch.zeros(shape)
-        rewards = torch.zeros(shape)
-        terminated = torch.zeros(shape, dtype=torch.bool)
-        truncated = torch.zeros(shape, dtype=torch.bool)
         final_values = torch.zeros(shape)
+        # env outputs are numpy; collected as numpy and turned into tensors once
+        rewards_np = np.zeros(shape, dtype=np.float32)
+        terminated_np = np.zeros(shape, dtype=bool)
+        truncated_np = np.zeros(shape, dtype=bool)
 
         # --- rollout ----------------------------------------------------------------------
         for t in range(cfg.num_steps):
@@ -171,19 +174,21 @@ class Trainer:
             obs_buf[t], actions[t] = obs, action
             next_obs, reward, term, trunc, infos = self.envs.step(action.numpy())
             self.stats.record(infos)
-            rewards[t] = torch.as_tensor(reward, dtype=torch.float32) * cfg.reward_scale
-            terminated[t] = torch.as_tensor(term)
-            truncated[t] = torch.as_tensor(trunc) & ~terminated[t]
-            if truncated[t].any():
+            rewards_np[t] = reward
+            terminated_np[t] = term
+            truncated_np[t] = trunc & ~terminated_np[t]
+            if truncated_np[t].any():
                 final_obs, _ = final_observations(infos, next_obs)
                 with torch.no_grad():
                     v_final = self.agent.value(torch.from_numpy(self.obs_norm.normalize(final_obs)))
-                final_values[t] = torch.where(truncated[t], v_final, 0.0)
+                final_values[t] = torch.where(torch.from_numpy(truncated_np[t]), v_final, 0.0)
             self.obs_norm.update(next_obs)
             self.next_obs = next_obs
             self.global_step += cfg.num_envs
         with torch.no_grad():
             last_value = self.agent.value(torch.from_numpy(self.obs_norm.normalize(self.next_obs)))
+        rewards = torch.from_numpy(rewards_np) * cfg.reward_scale
+        terminated, truncated = torch.from_numpy(terminated_np), torch.from_numpy(truncated_np)
         advantages, returns = self.estimate_advantages(
             rewards, values, terminated, truncated, final_values, last_value
         )
@@ -195,14 +200,15 @@ class Trainer:
         b_values = values.reshape(-1)
         batch_size = b_obs.shape[0]
         minibatch_size = batch_size // cfg.num_minibatches
-        log: dict[str, list[float]] = {
-            k: [] for k in ("actor_loss", "critic_loss", "entropy", "approx_kl", "clip_frac")
-        }
+        actor_params = list(self.agent.actor.parameters())
+        critic_params = list(self.agent.critic.parameters())
+        log: list[torch.Tensor] = []  # per minibatch: the five logged numbers, read once at the end
         for _epoch in range(cfg.update_epochs):
             order = torch.randperm(batch_size)
             for start in range(0, batch_size, minibatch_size):
                 mb = order[start : start + minibatch_size]
-                log_p = self.agent.log_policy(b_obs[mb])
+                mb_obs = b_obs[mb]
+                log_p = self.agent.log_policy(mb_obs)
                 new_logprob = log_p.gather(-1, b_actions[mb, None]).squeeze(-1)
                 entropy = -(log_p.exp() * log_p).sum(-1).mean()
                 log_ratio = new_logprob - b_logprobs[mb]
@@ -214,25 +220,23 @@ class Trainer:
                     ratio * adv, torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef) * adv
                 )
                 actor_loss = -surrogate.mean() - cfg.ent_coef * entropy
-                critic_loss = 0.5 * ((self.agent.value(b_obs[mb]) - b_returns[mb]) ** 2).mean()
+                critic_loss = 0.5 * ((self.agent.value(mb_obs) - b_returns[mb]) ** 2).mean()
 
                 self.optim.zero_grad()
                 (actor_loss + critic_loss).backward()
-                nn.utils.clip_grad_norm_(self.agent.actor.parameters(), cfg.max_grad_norm)
-                nn.utils.clip_grad_norm_(self.agent.critic.parameters(), cfg.max_grad_norm)
+                nn.utils.clip_grad_norm_(actor_params, cfg.max_grad_norm, foreach=True)
+                nn.utils.clip_grad_norm_(critic_params, cfg.max_grad_norm, foreach=True)
                 self.optim.step()
 
                 with torch.no_grad():
-                    log["approx_kl"].append(((ratio - 1) - log_ratio).mean().item())
-                    log["clip_frac"].append(
-                        ((ratio - 1).abs() > cfg.clip_coef).float().mean().item()
-                    )
-                log["actor_loss"].append(actor_loss.item())
-                log["critic_loss"].append(critic_loss.item())
-                log["entropy"].append(entropy.item())
+                    approx_kl = ((ratio - 1) - log_ratio).mean()
+                    clip_frac = ((ratio - 1).abs() > cfg.clip_coef).float().mean()
+                    log.append(torch.stack([actor_loss, critic_loss, entropy, approx_kl, clip_frac]))
         self.updates += 1
+        names = ("actor_loss", "critic_loss", "entropy", "approx_kl", "clip_frac")
+        means = torch.stack(log).mean(0).tolist() if log else [float("nan")] * len(names)
         explained = explained_variance(b_values, b_returns)
-        return {k: float(np.mean(v)) for k, v in log.items()} | {"explained_variance": explained}
+        return dict(zip(names, means, strict=True)) | {"explained_variance": explained}
 
     def estimate_advantages(
         self,

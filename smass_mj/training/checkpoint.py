@@ -19,6 +19,7 @@ Layout::
 
 from __future__ import annotations
 
+import io
 import os
 import random
 from pathlib import Path
@@ -36,11 +37,24 @@ VERSION = 1
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     """Write ``payload`` to ``path`` atomically (temp file + fsync + ``os.replace``)."""
+    write_checkpoint_bytes(path, serialize_checkpoint(payload))
+
+
+def serialize_checkpoint(payload: dict[str, Any]) -> bytes:
+    """The bytes of a checkpoint file holding ``payload`` (a snapshot: later changes to the
+    tensors in ``payload`` do not reach it)."""
+    buffer = io.BytesIO()
+    torch.save({"format": FORMAT, "version": VERSION} | payload, buffer)
+    return buffer.getvalue()
+
+
+def write_checkpoint_bytes(path: Path, data: bytes) -> None:
+    """Write :func:`serialize_checkpoint` bytes to ``path`` atomically."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with open(tmp, "wb") as f:
-            torch.save({"format": FORMAT, "version": VERSION} | payload, f)
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)

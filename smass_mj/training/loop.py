@@ -1,9 +1,12 @@
 """The training loop shared by every algorithm: run directory, logging, checkpoints, resume.
 
 One pass of the loop is one ``Trainer.iterate()`` (a rollout and its update), then one
-metrics row (``metrics.csv`` and TensorBoard), then, every ``checkpoint_every`` updates,
-``checkpoint.pt``; ``best.pt`` whenever the success rate (then mean return) of the last
-``best_window`` episodes beats the best so far. At the end, or on Ctrl-C / SIGTERM (the
+metrics row (``metrics.csv`` and TensorBoard). Whenever the success rate (then mean return)
+of the last ``best_window`` episodes beats the best so far, that state is kept in memory as
+the new best; every ``checkpoint_every`` updates ``best.pt`` (if a new best came since the
+last write) and then ``checkpoint.pt`` are written, so the two on disk always agree on what
+the best score was (a resumed run never overwrites a better ``best.pt`` with a worse one),
+and the loop does not stop for a disk write at every improvement. At the end, or on Ctrl-C / SIGTERM (the
 current update finishes first; a second Ctrl-C aborts at once), a final ``checkpoint.pt``
 is saved, ``best.pt`` exists (the final state if no window ever filled) and
 ``policy.safetensors`` is exported from it.
@@ -42,6 +45,8 @@ from smass_mj.training.checkpoint import (
     load_checkpoint,
     restore_rng_state,
     save_checkpoint,
+    serialize_checkpoint,
+    write_checkpoint_bytes,
 )
 from smass_mj.training.config import TrainConfig, load_config
 from smass_mj.training.policy import export_policy
@@ -184,6 +189,7 @@ def _train(
     from torch.utils.tensorboard import SummaryWriter  # slow import, only when training
 
     tb = SummaryWriter(str(run.tb_dir), purge_step=trainer.global_step + 1 if checkpoint else None)
+    best_bytes: bytes | None = None  # the best state not yet written to best.pt
     total = config.run.total_steps
     console = Console(stderr=True, quiet=quiet)
     try:
@@ -221,10 +227,11 @@ def _train(
                 score = stats.recent_score()
                 if score is not None and score > best:
                     best = score
-                    save_checkpoint(run.best_path, payload())
+                    best_bytes = serialize_checkpoint(payload())
                 if trainer.updates % config.run.checkpoint_every == 0:
-                    save_checkpoint(run.checkpoint_path, payload())
-        save_checkpoint(run.checkpoint_path, payload())
+                    _write_checkpoints(run, best_bytes, payload())
+                    best_bytes = None
+        _write_checkpoints(run, best_bytes, payload())
         if not run.best_path.exists():
             save_checkpoint(run.best_path, payload())
         export_policy(run.best_path, run.policy_path)
@@ -233,6 +240,13 @@ def _train(
     if stop.requested:
         console.print(f"interrupted at step {trainer.global_step}: checkpoint saved in {run.path}")
     return run.path
+
+
+def _write_checkpoints(run: RunDir, best_bytes: bytes | None, payload: dict[str, Any]) -> None:
+    """``best.pt`` (if a new best is pending), then ``checkpoint.pt``."""
+    if best_bytes is not None:
+        write_checkpoint_bytes(run.best_path, best_bytes)
+    save_checkpoint(run.checkpoint_path, payload)
 
 
 class _StopFlag:
