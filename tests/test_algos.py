@@ -275,6 +275,15 @@ def test_ppo_gae_learns_the_toy_task(tmp_path: Path) -> None:
         "tb",
     } <= layout
     assert any(p.name.startswith("events.out.tfevents") for p in (run / "tb").iterdir())
+    # every metrics row reached TensorBoard, at its step
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(run / "tb"))
+    events.Reload()
+    rows = RunDir(run).read_metrics()
+    assert [e.step for e in events.Scalars("train/entropy")] == [int(r["step"]) for r in rows]
+    assert [e.value for e in events.Scalars("train/episodes")] == [
+        float(r["episodes"]) for r in rows]
     # best.pt is the state whose score checkpoint.pt records as the best
     best, last = ckpt.load_checkpoint(run / "best.pt"), ckpt.load_checkpoint(run / "checkpoint.pt")
     assert (best["loop"]["best_success"], best["loop"]["best_return"]) == (

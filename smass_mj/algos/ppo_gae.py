@@ -165,28 +165,27 @@ class Trainer:
         terminated_np = np.zeros(shape, dtype=bool)
         truncated_np = np.zeros(shape, dtype=bool)
 
-        # --- rollout ----------------------------------------------------------------------
-        for t in range(cfg.num_steps):
-            obs = torch.from_numpy(self.obs_norm.normalize(self.next_obs))
-            with torch.no_grad():
+        # --- rollout (no autograd: inference mode is no_grad without its bookkeeping) ------
+        with torch.inference_mode():
+            for t in range(cfg.num_steps):
+                obs = torch.from_numpy(self.obs_norm.normalize(self.next_obs))
                 action, logprobs[t] = self.agent.sample(obs)
                 values[t] = self.agent.value(obs)
-            obs_buf[t], actions[t] = obs, action
-            next_obs, reward, term, trunc, infos = self.envs.step(action.numpy())
-            self.stats.record(infos)
-            rewards_np[t] = reward
-            terminated_np[t] = term
-            truncated_np[t] = trunc & ~terminated_np[t]
-            if truncated_np[t].any():
-                final_obs, _ = final_observations(infos, next_obs)
-                with torch.no_grad():
+                obs_buf[t], actions[t] = obs, action
+                next_obs, reward, term, trunc, infos = self.envs.step(action.numpy())
+                self.stats.record(infos)
+                rewards_np[t] = reward
+                terminated_np[t] = term
+                truncated_np[t] = trunc & ~terminated_np[t]
+                if truncated_np[t].any():
+                    final_obs, _ = final_observations(infos, next_obs)
                     v_final = self.agent.value(torch.from_numpy(self.obs_norm.normalize(final_obs)))
-                final_values[t] = torch.where(torch.from_numpy(truncated_np[t]), v_final, 0.0)
-            self.obs_norm.update(next_obs)
-            self.next_obs = next_obs
-            self.global_step += cfg.num_envs
-        with torch.no_grad():
+                    final_values[t] = torch.where(torch.from_numpy(truncated_np[t]), v_final, 0.0)
+                self.obs_norm.update(next_obs)
+                self.next_obs = next_obs
+                self.global_step += cfg.num_envs
             last_value = self.agent.value(torch.from_numpy(self.obs_norm.normalize(self.next_obs)))
+        last_value = last_value.clone()  # a normal tensor again
         rewards = torch.from_numpy(rewards_np) * cfg.reward_scale
         terminated, truncated = torch.from_numpy(terminated_np), torch.from_numpy(truncated_np)
         advantages, returns = self.estimate_advantages(

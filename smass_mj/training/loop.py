@@ -1,7 +1,7 @@
 """The training loop shared by every algorithm: run directory, logging, checkpoints, resume.
 
 One pass of the loop is one ``Trainer.iterate()`` (a rollout and its update), then one
-metrics row (``metrics.csv`` and TensorBoard). Whenever the success rate (then mean return)
+metrics row (``metrics.csv``; TensorBoard receives the rows at each checkpoint). Whenever the success rate (then mean return)
 of the last ``best_window`` episodes beats the best so far, that state is kept in memory as
 the new best; every ``checkpoint_every`` updates ``best.pt`` (if a new best came since the
 last write) and then ``checkpoint.pt`` are written, so the two on disk always agree on what
@@ -186,9 +186,7 @@ def _train(
             "rng": capture_rng_state(),
         }
 
-    from torch.utils.tensorboard import SummaryWriter  # slow import, only when training
-
-    tb = SummaryWriter(str(run.tb_dir), purge_step=trainer.global_step + 1 if checkpoint else None)
+    tb = _TensorBoard(run.tb_dir, purge_step=trainer.global_step + 1 if checkpoint else None)
     best_bytes: bytes | None = None  # the best state not yet written to best.pt
     total = config.run.total_steps
     console = Console(stderr=True, quiet=quiet)
@@ -213,9 +211,7 @@ def _train(
                     "wall_time": wall_time,
                 }
                 run.append_metrics(row)
-                for key, value in row.items():
-                    if key not in ("step", "update") and not math.isnan(value):
-                        tb.add_scalar(f"train/{key}", value, trainer.global_step)
+                tb.add(row)
                 recent = stats.recent_score(min_episodes=1)
                 progress.update(
                     task,
@@ -229,8 +225,10 @@ def _train(
                     best = score
                     best_bytes = serialize_checkpoint(payload())
                 if trainer.updates % config.run.checkpoint_every == 0:
+                    tb.write()
                     _write_checkpoints(run, best_bytes, payload())
                     best_bytes = None
+        tb.write()
         _write_checkpoints(run, best_bytes, payload())
         if not run.best_path.exists():
             save_checkpoint(run.best_path, payload())
@@ -240,6 +238,36 @@ def _train(
     if stop.requested:
         console.print(f"interrupted at step {trainer.global_step}: checkpoint saved in {run.path}")
     return run.path
+
+
+class _TensorBoard:
+    """The metrics rows as TensorBoard scalars (``train/<column>`` at the row's step).
+
+    Rows are handed to the ``SummaryWriter`` in bursts, at every checkpoint: its writer
+    thread, woken for every scalar, measurably slowed the updates that ran alongside it
+    (docs/performance.md), and it only flushes its file every two minutes anyway.
+    """
+
+    def __init__(self, directory: Path, purge_step: int | None) -> None:
+        from torch.utils.tensorboard import SummaryWriter  # slow import, only when training
+
+        self.writer = SummaryWriter(str(directory), purge_step=purge_step)
+        self.pending: list[dict[str, Any]] = []
+
+    def add(self, row: dict[str, Any]) -> None:
+        self.pending.append(row)
+
+    def write(self) -> None:
+        for row in self.pending:
+            for key, value in row.items():
+                if key not in ("step", "update") and not math.isnan(value):
+                    self.writer.add_scalar(f"train/{key}", value, row["step"])
+        self.pending = []
+        self.writer.flush()
+
+    def close(self) -> None:
+        self.write()
+        self.writer.close()
 
 
 def _write_checkpoints(run: RunDir, best_bytes: bytes | None, payload: dict[str, Any]) -> None:
