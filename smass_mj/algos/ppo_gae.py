@@ -201,25 +201,28 @@ class Trainer:
         minibatch_size = batch_size // cfg.num_minibatches
         actor_params = list(self.agent.actor.parameters())
         critic_params = list(self.agent.critic.parameters())
-        log: list[torch.Tensor] = []  # per minibatch: the five logged numbers, read once at the end
+        losses: list[torch.Tensor] = []  # per minibatch (actor, critic, entropy), read at the end
+        ratios: list[torch.Tensor] = []  # per minibatch log pi_new/pi_old, for KL and clipping
         for _epoch in range(cfg.update_epochs):
+            # shuffle the rollout once, then take consecutive minibatches of the shuffled copy
             order = torch.randperm(batch_size)
+            e_obs, e_actions, e_logprobs = b_obs[order], b_actions[order], b_logprobs[order]
+            e_advantages, e_returns = b_advantages[order], b_returns[order]
             for start in range(0, batch_size, minibatch_size):
-                mb = order[start : start + minibatch_size]
-                mb_obs = b_obs[mb]
-                log_p = self.agent.log_policy(mb_obs)
-                new_logprob = log_p.gather(-1, b_actions[mb, None]).squeeze(-1)
+                mb = slice(start, start + minibatch_size)
+                log_p = self.agent.log_policy(e_obs[mb])
+                new_logprob = log_p.gather(-1, e_actions[mb, None]).squeeze(-1)
                 entropy = -(log_p.exp() * log_p).sum(-1).mean()
-                log_ratio = new_logprob - b_logprobs[mb]
+                log_ratio = new_logprob - e_logprobs[mb]
                 ratio = log_ratio.exp()
-                adv = b_advantages[mb]
+                adv = e_advantages[mb]
                 if cfg.norm_adv:
                     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
                 surrogate = torch.min(
                     ratio * adv, torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef) * adv
                 )
                 actor_loss = -surrogate.mean() - cfg.ent_coef * entropy
-                critic_loss = 0.5 * ((self.agent.value(mb_obs) - b_returns[mb]) ** 2).mean()
+                critic_loss = 0.5 * ((self.agent.value(e_obs[mb]) - e_returns[mb]) ** 2).mean()
 
                 self.optim.zero_grad()
                 (actor_loss + critic_loss).backward()
@@ -228,14 +231,24 @@ class Trainer:
                 self.optim.step()
 
                 with torch.no_grad():
-                    approx_kl = ((ratio - 1) - log_ratio).mean()
-                    clip_frac = ((ratio - 1).abs() > cfg.clip_coef).float().mean()
-                    log.append(torch.stack([actor_loss, critic_loss, entropy, approx_kl, clip_frac]))
+                    losses.append(torch.stack([actor_loss, critic_loss, entropy]))
+                    ratios.append(log_ratio.detach())
         self.updates += 1
-        names = ("actor_loss", "critic_loss", "entropy", "approx_kl", "clip_frac")
-        means = torch.stack(log).mean(0).tolist() if log else [float("nan")] * len(names)
+        # diagnostics, averaged over every minibatch of every epoch (equal sizes, so the
+        # mean over all samples): approx KL(old || new) = E[(r - 1) - log r], and the
+        # fraction of samples whose ratio r was clipped
+        nan = float("nan")
+        actor_l, critic_l, entropy_l = torch.stack(losses).mean(0).tolist() if losses else [nan] * 3
+        approx_kl = clip_frac = nan
+        if ratios:
+            log_r = torch.cat(ratios)
+            r = log_r.exp()
+            approx_kl = ((r - 1) - log_r).mean().item()
+            clip_frac = ((r - 1).abs() > cfg.clip_coef).float().mean().item()
+        log = {"actor_loss": actor_l, "critic_loss": critic_l, "entropy": entropy_l,
+               "approx_kl": approx_kl, "clip_frac": clip_frac}
         explained = explained_variance(b_values, b_returns)
-        return dict(zip(names, means, strict=True)) | {"explained_variance": explained}
+        return log | {"explained_variance": explained}
 
     def estimate_advantages(
         self,
