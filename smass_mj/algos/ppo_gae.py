@@ -135,8 +135,8 @@ class Trainer:
         # One Adam over both networks: Adam is per parameter, so this is two Adams with the
         # same settings, and one backward of actor_loss + critic_loss gives each network
         # exactly its own loss's gradient (the networks share nothing), in half the calls.
-        # fused=True: Adam's update as one kernel over all tensors (same arithmetic as the
-        # for-loop and foreach versions, a quarter of their time on these small networks).
+        # fused=True: Adam's update as one kernel over all tensors (the same arithmetic as
+        # the for-loop and foreach versions, fewer and larger kernels).
         self.optim = torch.optim.Adam(
             self.agent.parameters(), config.learning_rate, eps=1e-5, fused=True
         )
