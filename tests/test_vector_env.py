@@ -56,6 +56,11 @@ def test_same_step_autoreset_and_final_observation():
     assert np.allclose(obs[mask], start[mask])
     assert not np.allclose(ended["final_obs"][mask], obs[mask])
     assert np.all(ended["final_obs"][~mask] == 0)
+    # top-level infos of the reset sub-envs are their new episode's (gymnasium SAME_STEP)
+    assert np.all(ended["time"][mask] == 0) and np.all(ended["episode_length"][mask] == 0)
+    assert not ended["collision"][mask].any()
+    assert np.all(ended["time"][~mask] > 0)
+    assert np.all(fi["time"][mask] > 0)
 
 
 def test_mixed_scenarios_and_fresh_random_layouts_without_rebuild():

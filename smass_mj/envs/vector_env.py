@@ -3,8 +3,10 @@
 Autoreset mode is SAME_STEP: when sub-env i's episode ends, the observation returned for
 it is already the first of its next episode; the ended episode's last observation is in
 ``infos["final_obs"][i]`` (float32, zeros elsewhere, mask ``infos["_final_obs"]``) and its
-last step's info in ``infos["final_info"]`` (dict of arrays, mask ``infos["_final_info"]``).
-Bootstrap truncated episodes from ``final_obs``; ``terminated`` ones have no future.
+last step's info in ``infos["final_info"]`` (dict of arrays, mask ``infos["_final_info"]``),
+while the top-level entries of ``infos`` for sub-env i are the reset info of its new
+episode (as gymnasium's own vector envs give them). Bootstrap truncated episodes from
+``final_obs``; ``terminated`` ones have no future.
 """
 
 from __future__ import annotations
@@ -66,15 +68,17 @@ class ShipVectorEnv(gym.vector.VectorEnv):
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
         obs, reward, terminated, truncated = self.engine.step(actions)
-        infos = self.engine.infos()
         done = terminated | truncated
-        if done.any():
-            ids = np.flatnonzero(done)
-            final_obs = np.zeros_like(obs)
-            final_obs[ids] = obs[ids]
-            infos["final_obs"], infos["_final_obs"] = final_obs, done
-            infos["final_info"], infos["_final_info"] = dict(infos), done
-            obs[ids] = self.engine.reset(ids)
+        if not done.any():
+            return obs, reward, terminated, truncated, self.engine.infos()
+        ids = np.flatnonzero(done)
+        final_obs = np.zeros_like(obs)
+        final_obs[ids] = obs[ids]
+        final_info = self.engine.infos()  # the last step of the episodes that ended
+        obs[ids] = self.engine.reset(ids)
+        infos = self.engine.infos()  # for the reset sub-envs: their new episode's first
+        infos["final_obs"], infos["_final_obs"] = final_obs, done
+        infos["final_info"], infos["_final_info"] = final_info, done
         return obs, reward, terminated, truncated, infos
 
 
