@@ -88,3 +88,36 @@ def test_bad_actions_and_seeds():
             venv.step(np.array(bad))
     with pytest.raises(ValueError):
         venv.reset(seed=[1, 2])
+
+
+def test_autoreset_agrees_with_gymnasiums_sync_vector_env():
+    """Without start jitter, the batched env and gymnasium's SyncVectorEnv (SAME_STEP) over
+    the single env return the same observations, rewards, flags, final observations and
+    infos, including after episodes end and restart."""
+    n, kw = 3, {"start_jitter": (0.0, 0.0)}
+    ours = make_vec("env1", n, **kw)
+    theirs = gym.vector.SyncVectorEnv([lambda: ShipEnv("env1", **kw) for _ in range(n)],
+                                      autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    o1, _ = ours.reset(seed=0)
+    o2, _ = theirs.reset(seed=0)
+    assert np.array_equal(o1, o2)
+    rng = np.random.default_rng(3)
+    restarts = 0
+    for _ in range(150):
+        a = rng.integers(0, 5, n)
+        o1, r1, te1, tr1, i1 = ours.step(a)
+        o2, r2, te2, tr2, i2 = theirs.step(a)
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
+        assert np.array_equal(te1, te2) and np.array_equal(tr1, tr2)
+        for key in ("time", "episode_length", "collision", "is_success", "min_clearance"):
+            assert np.array_equal(i1[key], i2[key]), key
+        done = te1 | tr1
+        if done.any():
+            restarts += int(done.sum())
+            assert np.array_equal(i1["_final_obs"], i2["_final_obs"])
+            for i in np.flatnonzero(done):
+                assert np.array_equal(i1["final_obs"][i], i2["final_obs"][i])
+                assert i1["final_info"]["episode_length"][i] == \
+                    i2["final_info"]["episode_length"][i]
+                assert i1["final_info"]["collision"][i] == i2["final_info"]["collision"][i]
+    assert restarts > 0
