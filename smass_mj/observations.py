@@ -13,7 +13,10 @@ from the bow (positive to starboard, the side a positive rudder turns to).
 With ``target_ship_obs = K`` both presets append, for the K nearest target ships (zeros
 for empty slots): [present, sin(bearing), cos(bearing), distance / R_radar,
 sin(relative course), cos(relative course), speed / own speed, dcpa / R_radar,
-tcpa / TCPA_SCALE], each clipped to [-1, 1].
+tcpa / TCPA_SCALE, give way, stand on], each clipped to [-1, 1]; the last two are own
+ship's duty toward that ship under its latched encounter class (1 or 0: give way in a
+head-on, overtaking or give-way crossing; stand on in a stand-on crossing or when
+overtaken), which the geometry alone no longer shows once a manoeuvre has changed it.
 """
 
 from __future__ import annotations
@@ -23,12 +26,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from gymnasium import spaces as gs
 
+from smass_mj.colregs import Encounter
+
 if TYPE_CHECKING:
     from smass_mj.engine import Engine, EngineOptions
 
 D_SCALE = 10.0  # distance normalisation of the default preset (u)
 TCPA_SCALE = 30.0  # s
-SHIP_FEATURES = 9
+SHIP_FEATURES = 11
 
 
 def max_rudder_rate(e: Engine) -> float:
@@ -62,7 +67,7 @@ def spaces(e: Engine) -> tuple[gs.Box, gs.Space]:
         low = np.concatenate([np.zeros(nb), [-1, -1, -1, 0, -1, -1]])
         high = np.concatenate([np.ones(nb), [1, 1, 1, 1, 1, 1]])
     if k:
-        low = np.concatenate([low, np.tile([0, -1, -1, 0, -1, -1, 0, 0, -1], k)])
+        low = np.concatenate([low, np.tile([0, -1, -1, 0, -1, -1, 0, 0, -1, 0, 0], k)])
         high = np.concatenate([high, np.ones(SHIP_FEATURES * k)])
     assert len(low) == sum(size for _, size in layout(e.options, nb))
     obs = gs.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
@@ -100,13 +105,14 @@ def build(e: Engine) -> np.ndarray:
 
 
 def ship_features(e: Engine) -> np.ndarray:
-    """Features of the K nearest target ships, (N, 9 K); see the module docstring."""
+    """Features of the K nearest target ships, (N, 11 K); see the module docstring."""
+
     k = e.options.target_ship_obs
     n = e.num_envs
     out = np.zeros((n, k, SHIP_FEATURES))
     ts = e.target_ships
     if ts.k and ts.encounters is not None:
-        _, dcpa, tcpa, bearing_deg = ts.encounters
+        codes, dcpa, tcpa, bearing_deg = ts.encounters
         rel = e._hull_qpos[:, 1:, :2] - e.position[:, None, :]
         dist = np.where(ts.active, np.hypot(rel[..., 0], rel[..., 1]), np.inf)
         order = np.argsort(dist, axis=1)[:, :k]
@@ -117,10 +123,13 @@ def ship_features(e: Engine) -> np.ndarray:
         course = e._hull_qpos[:, 1:, 2][rows, order] - e.heading[:, None]
         vel = e._hull_qvel[:, 1:, :2][rows, order]
         speed = np.hypot(vel[..., 0], vel[..., 1]) / max(e.ship.speed, 1e-9)
+        code = codes[rows, order]
+        stand_on = code >= Encounter.CROSSING_STAND_ON
+        give_way = (code > Encounter.NONE) & ~stand_on
         feats = np.stack([np.ones_like(d), np.sin(b), np.cos(b),
                           np.where(present, d, 0) / e.sensor.range, np.sin(course),
                           np.cos(course), speed, dcpa[rows, order] / e.sensor.range,
-                          tcpa[rows, order] / TCPA_SCALE], axis=-1)
+                          tcpa[rows, order] / TCPA_SCALE, give_way, stand_on], axis=-1)
         m = min(k, ts.k)
         out[:, :m] = np.where(present[..., None], np.clip(feats, -1, 1), 0.0)[:, :m]
     return out.reshape(n, k * SHIP_FEATURES)

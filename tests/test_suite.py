@@ -83,7 +83,7 @@ def test_specs_discrete_and_continuous():
     assert isinstance(spec, dm_env.specs.DiscreteArray) and spec.num_values == 5
     obs_spec = env.observation_spec()
     assert list(obs_spec) == ["ranges", "rudder", "yaw_rate", "target", "target_ships"]
-    assert obs_spec["target_ships"].shape == (27,)
+    assert obs_spec["target_ships"].shape == (33,)
     cont = suite.load("env2", task_kwargs={"action": "continuous", "observation": "paper"})
     spec = cont.action_spec()
     assert type(spec) is dm_env.specs.BoundedArray and spec.shape == (1,)

@@ -227,7 +227,7 @@ def test_generator_runs_in_the_engine_and_collides_when_holding_course() -> None
     e = Engine("random-encounters", 8, options=replace(NO_JITTER, target_ship_obs=3),
                seed=1)
     assert e.slots.target_ships == 3 and e.slots.targets == 1
-    assert e.observation_space.shape == (30 + 27,)
+    assert e.observation_space.shape == (30 + 33,)
     ended = np.zeros(8, dtype=bool)
     collided = np.zeros(8, dtype=bool)
     for _ in range(150):  # 30 s: every ship meets own ship within 20 s
@@ -313,3 +313,36 @@ def test_env9_colregs_meets_give_way_then_stand_on_then_head_on() -> None:
         assert np.hypot(*(ts_pos[:, k] - own).T).min() < sc.ship.length
     assert onset[0] < onset[1] < onset[2]
     assert onset[2] > knots[1]  # TS03 is met after the gap, on the second leg
+
+
+def test_observed_duty_follows_the_latched_encounter_of_each_ship() -> None:
+    """The last two features of each target-ship slot are own ship's duty under the
+    latched class: give way (head-on, overtaking, give-way crossing), stand on (stand-on
+    crossing, overtaken); both 0 without an encounter."""
+    from smass_mj.observations import SHIP_FEATURES
+
+    e = Engine("random-encounters", 8, options=replace(NO_JITTER, target_ship_obs=3),
+               seed=2)
+    seen = set()
+    for _ in range(60):
+        obs, _, terminated, truncated = e.step(np.full(8, HOLD))
+        ships = obs[:, 30:].reshape(8, 3, SHIP_FEATURES)
+        codes, *_ = e.target_ships.encounters
+        rel = e._hull_qpos[:, 1:, :2] - e.position[:, None, :]
+        dist = np.where(e.target_ships.active, np.hypot(rel[..., 0], rel[..., 1]), np.inf)
+        for i in range(8):
+            for slot, k in enumerate(np.argsort(dist[i])):
+                if ships[i, slot, 0] == 0:  # an empty or out-of-range slot is all zeros
+                    assert not ships[i, slot].any()
+                    continue
+                code = Encounter(int(codes[i, k]))
+                give_way = code in (Encounter.HEAD_ON, Encounter.OVERTAKING,
+                                    Encounter.CROSSING_GIVE_WAY)
+                stand_on = code in (Encounter.CROSSING_STAND_ON, Encounter.OVERTAKEN)
+                assert ships[i, slot, -2:].tolist() == [float(give_way), float(stand_on)]
+                seen.add(code)
+        if (terminated | truncated).any():
+            e.reset(np.flatnonzero(terminated | truncated))
+    # both duties were seen
+    assert seen & {Encounter.HEAD_ON, Encounter.OVERTAKING, Encounter.CROSSING_GIVE_WAY}
+    assert seen & {Encounter.CROSSING_STAND_ON, Encounter.OVERTAKEN}

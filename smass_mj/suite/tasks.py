@@ -18,9 +18,10 @@ observation vector in its order (concatenated they are exactly the gymnasium obs
     ``position`` (2): x, y (u); ``rudder`` (2): delta (rad), delta_dot (rad/s);
     ``ranges`` (24): range_i (u).
 Both, with ``target_ship_obs = K > 0`` (``Colregs``: K = 3 by default):
-    ``target_ships`` (9 K): per nearest target ship [present, sin(bearing), cos(bearing),
+    ``target_ships`` (11 K): per nearest target ship [present, sin(bearing), cos(bearing),
     distance / R_radar, sin(relative course), cos(relative course), speed / own speed,
-    dcpa / R_radar, tcpa / 30 s].
+    dcpa / R_radar, tcpa / 30 s, give way, stand on] (the last two: own ship's latched
+    duty toward that ship, 1 or 0).
 
 Discounts: an episode that ends in a collision or in success (all targets reached) ends
 with discount 0; one cut by the scenario's time limit ends with discount 1.
