@@ -8,8 +8,11 @@
 (d) gymnasium's ``SyncVectorEnv`` over the single env at N = 16, what a user would
     otherwise do.
 
-Every configuration runs in a fresh process (so its peak memory is its own), ``repeats``
-times for about ``seconds`` each; the table reports the median agent-steps per second.
+Every measurement runs in a fresh process (so its peak memory is its own) for about
+``seconds``. The configurations are measured in ``repeats`` interleaved rounds (round 1
+measures every configuration once, then round 2, ...), so a drift of the machine's speed
+over minutes reaches all of them alike; the table reports each configuration's median
+agent-steps per second over the rounds.
 Actions are "sticky" random rudder commands (kept for 5 steps on average) on ``env1``, so
 episodes end and autoresets are part of what is measured.
 """
@@ -120,7 +123,8 @@ def _child(kind: str, n: int, seconds: float, repeats: int, q: Any) -> None:
 
 
 def measure(kind: str, n: int, seconds: float, repeats: int) -> dict[str, Any]:
-    """One configuration in a fresh process: median rate, all rates, peak RSS (MB)."""
+    """One configuration in a fresh process, ``repeats`` runs of ``seconds`` in it:
+    median rate, all rates, peak RSS (MB)."""
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
     p = ctx.Process(target=_child, args=(kind, n, seconds, repeats, q))
@@ -136,11 +140,17 @@ def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
     """Measure (a)-(d); returns rows and the ratios the targets are stated in."""
     plan = [("raw", n) for n in sizes] + [("vector", n) for n in sizes] + [
         ("single", 1), ("sync", 16)]
+    runs: dict[tuple[str, int], list[dict[str, Any]]] = {c: [] for c in plan}
+    for r in range(repeats):
+        for kind, n in plan:
+            if progress:
+                progress(f"round {r + 1}/{repeats}: {kind} N={n}")
+            runs[kind, n].append(measure(kind, n, seconds, 1))
     rows = []
-    for kind, n in plan:
-        if progress:
-            progress(f"{kind} N={n}")
-        rows.append(measure(kind, n, seconds, repeats))
+    for (kind, n), ms in runs.items():
+        rates = [m["rates"][0] for m in ms]
+        rows.append({"kind": kind, "num_envs": n, "median_steps_per_s": statistics.median(rates),
+                     "rates": rates, "peak_rss_mb": max(m["peak_rss_mb"] for m in ms)})
 
     def rate(kind: str, n: int) -> float:
         return next((r["median_steps_per_s"] for r in rows

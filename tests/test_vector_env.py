@@ -121,3 +121,17 @@ def test_autoreset_agrees_with_gymnasiums_sync_vector_env():
                     i2["final_info"]["episode_length"][i]
                 assert i1["final_info"]["collision"][i] == i2["final_info"]["collision"][i]
     assert restarts > 0
+
+
+def test_bench_measures_every_configuration_in_interleaved_rounds():
+    from smass_mj.bench import run_bench
+
+    seen: list[str] = []
+    result = run_bench(sizes=(1,), seconds=0.05, repeats=2, progress=seen.append)
+    assert [s.split(":")[0] for s in seen] == ["round 1/2"] * 4 + ["round 2/2"] * 4
+    kinds = {(r["kind"], r["num_envs"]) for r in result["rows"]}
+    assert kinds == {("raw", 1), ("vector", 1), ("single", 1), ("sync", 16)}
+    for r in result["rows"]:
+        assert len(r["rates"]) == 2 and all(rate > 0 for rate in r["rates"])
+        assert r["median_steps_per_s"] == pytest.approx(np.median(r["rates"]))
+    assert np.isnan(result["ratios"]["vector_16_over_sync_16"])  # no vector run at N = 16

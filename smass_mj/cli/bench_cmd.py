@@ -18,13 +18,14 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("bench", help="measure environment throughput")
     p.add_argument("--sizes", default="1,16,64,256", help="batch sizes for (a) and (b)")
     p.add_argument("--seconds", type=float, default=2.0, help="seconds per repeat")
-    p.add_argument("--repeats", type=int, default=3, help="repeats per configuration")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="interleaved rounds, each measuring every configuration once")
     p.add_argument("--json", type=Path, help="also write the results here")
     p.set_defaults(run=run)
 
 
 def table(result: dict[str, Any]) -> Table:
-    t = Table(title=f"agent-steps/s on {result['scenario']} (median of {result['repeats']} x "
+    t = Table(title=f"agent-steps/s on {result['scenario']} (median of {result['repeats']} rounds x "
                     f"{result['seconds']:g} s, {result['machine']['cpus']} CPUs)")
     for col in ("configuration", "N", "median steps/s", "min..max", "peak RSS (MB)"):
         t.add_column(col, justify="left" if col == "configuration" else "right")
