@@ -6,10 +6,18 @@ and critic of two 128-unit ReLU layers, single-threaded torch). smass-mj steps i
 batched vector env; SB3 steps a ``DummyVecEnv`` of 16 single ``ShipEnv`` (SB3 needs its
 own VecEnv API). The rate is steps over the training loop's time (smass-mj: the
 ``wall_time`` of metrics.csv, the time spent in rollouts and updates; SB3: ``learn``),
-so start-up, checkpoint and export costs are left out of both. Each run is a fresh
-process, so the peak RSS reported is its own. Reports the median of ``--repeats``.
+so start-up, checkpoint and export costs are left out of both. SB3's ``learn`` as
+configured here writes nothing while it trains; by default smass-mj's run then writes
+its checkpoints and TensorBoard events only at the end too (``checkpoint_every`` beyond
+the run), because on this machine a file write slows the computation that follows it
+for a while (docs/performance.md) and that cost would otherwise leak into the loop's
+time. ``--checkpoint-every 10`` measures smass-mj with train/ppo-gae.toml's in-loop
+checkpoints and TensorBoard bursts instead (metrics.csv gets a row per update either
+way). Each run is a fresh process, so the peak RSS reported is its own. Runs of the two
+trainers alternate; reports the median of ``--repeats``.
 
-    python benchmarks/bench_train.py [--steps 40960] [--repeats 3] [--epochs 10] [--json out.json]
+    python benchmarks/bench_train.py [--steps 40960] [--repeats 3] [--epochs 10]
+                                     [--checkpoint-every N] [--json out.json]
 
 Stable-Baselines3 is a benchmark-only dependency (``pip install -e ".[bench]"``).
 """
@@ -29,20 +37,25 @@ from typing import Any
 NUM_ENVS, NUM_STEPS, MINIBATCHES = 16, 128, 8
 
 
-def _ours(steps: int, epochs: int, q: Any) -> None:
+NO_CHECKPOINTS = 10**9  # updates between checkpoints: none inside the run
+
+
+def _ours(steps: int, epochs: int, checkpoint_every: int, q: Any) -> None:
     from smass_mj.envs import make_vec
     from smass_mj.training import RunDir, run_training
 
     with tempfile.TemporaryDirectory() as tmp:
         run = run_training("env1", "ppo-gae", steps, 0, Path(tmp) / "run", None,
                            [f"num_steps={NUM_STEPS}", f"update_epochs={epochs}",
-                            f"num_minibatches={MINIBATCHES}"], NUM_ENVS, True, None, make_vec)
+                            f"num_minibatches={MINIBATCHES}",
+                            f"checkpoint_every={checkpoint_every}"],
+                           NUM_ENVS, True, None, make_vec)
         last = RunDir(run).read_metrics()[-1]
     q.put((float(last["step"]) / float(last["wall_time"]),
            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
 
 
-def _sb3(steps: int, epochs: int, q: Any) -> None:
+def _sb3(steps: int, epochs: int, checkpoint_every: int, q: Any) -> None:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -62,10 +75,11 @@ def _sb3(steps: int, epochs: int, q: Any) -> None:
     q.put((model.num_timesteps / elapsed, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
 
 
-def _measure(target: Any, steps: int, epochs: int) -> tuple[float, float]:
+def _measure(target: Any, steps: int, epochs: int, checkpoint_every: int
+             ) -> tuple[float, float]:
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
-    p = ctx.Process(target=target, args=(steps, epochs, q))
+    p = ctx.Process(target=target, args=(steps, epochs, checkpoint_every, q))
     p.start()
     out = q.get()
     p.join()
@@ -77,14 +91,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=40_960)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--epochs", type=int, default=10, help="PPO epochs per rollout, both")
+    ap.add_argument("--checkpoint-every", type=int, default=NO_CHECKPOINTS,
+                    help="smass-mj's updates between checkpoints (default: none inside the run)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     rows: dict[str, list[tuple[float, float]]] = {"smass-mj ppo-gae": [], "sb3 PPO": []}
     for _ in range(args.repeats):  # interleaved, so both see the same machine state
-        rows["smass-mj ppo-gae"].append(_measure(_ours, args.steps, args.epochs))
-        rows["sb3 PPO"].append(_measure(_sb3, args.steps, args.epochs))
+        for name, target in (("smass-mj ppo-gae", _ours), ("sb3 PPO", _sb3)):
+            rows[name].append(_measure(target, args.steps, args.epochs, args.checkpoint_every))
     result: dict[str, Any] = {"steps": args.steps, "repeats": args.repeats,
-                              "epochs": args.epochs, "rows": {}}
+                              "epochs": args.epochs, "checkpoint_every": args.checkpoint_every,
+                              "rows": {}}
     print(f"{'trainer':<18} {'median env-steps/s':>20} {'all':>28} {'peak RSS MB':>12}")
     for name, vals in rows.items():
         rates = [v[0] for v in vals]

@@ -1,4 +1,4 @@
-"""What TensorBoard logging costs the PPO-GAE updates that run beside it.
+"""What TensorBoard logging and checkpoint files cost the PPO-GAE updates that follow them.
 
 The same ``Trainer.iterate()`` loop (env1, train/ppo-gae.toml) in three modes, each in a
 fresh process, interleaved over ``--repeats`` rounds; reports the median time of one
@@ -8,10 +8,12 @@ fresh process, interleaved over ``--repeats`` rounds; reports the median time of
 * ``every-update``: a ``SummaryWriter`` gets the metrics row's 15 scalars after every
   update (what smass-mj did before);
 * ``bursts``: the same scalars handed to the writer every 10 updates, as
-  ``smass_mj.training.loop`` does at each checkpoint.
+  ``smass_mj.training.loop`` does at each checkpoint;
+* ``checkpoint-every-update``: no TensorBoard, but a checkpoint of the trainer's state
+  (about 0.5 MB, written atomically with fsync) after every update.
 
-The time of the logging calls themselves is not counted, only their effect on the
-``iterate()`` calls that follow.
+The time of the logging and saving calls themselves is not counted, only their effect on
+the ``iterate()`` calls that follow.
 
     python benchmarks/loop_writes.py [--updates 20] [--repeats 3] [--cpu N]
 
@@ -27,7 +29,7 @@ import tempfile
 import time
 from typing import Any
 
-MODES = ("none", "every-update", "bursts")
+MODES = ("none", "every-update", "bursts", "checkpoint-every-update")
 SCALARS = 15  # columns of a metrics row that go to TensorBoard
 
 
@@ -42,6 +44,7 @@ def _run(mode: str, updates: int, cpu: int | None, q: Any) -> None:
     from smass_mj.algos import ppo_gae
     from smass_mj.algos.common import RolloutStats
     from smass_mj.envs import make_vec
+    from smass_mj.training.checkpoint import save_checkpoint
 
     torch.set_num_threads(1)
     envs = make_vec("env1", 16, 0, action="discrete")
@@ -49,7 +52,7 @@ def _run(mode: str, updates: int, cpu: int | None, q: Any) -> None:
     trainer.reset_envs(0)
     with tempfile.TemporaryDirectory() as tmp:
         writer = None
-        if mode != "none":
+        if mode in ("every-update", "bursts"):
             from torch.utils.tensorboard import SummaryWriter
 
             writer = SummaryWriter(tmp)
@@ -65,6 +68,8 @@ def _run(mode: str, updates: int, cpu: int | None, q: Any) -> None:
                 for k, (step, v) in enumerate(pending):
                     writer.add_scalar(f"train/s{k % SCALARS}", v, step)
                 pending = []
+            if mode == "checkpoint-every-update":
+                save_checkpoint(f"{tmp}/checkpoint.pt", {"trainer": trainer.state_dict()})
         if writer is not None:
             writer.close()
     envs.close()
@@ -86,9 +91,9 @@ def main() -> None:
             p.start()
             results[mode].append(q.get())
             p.join()
-    print(f"{'mode':<14} {'median ms per iterate()':>24} {'runs':>24}")
+    print(f"{'mode':<24} {'median ms per iterate()':>24} {'runs':>24}")
     for mode, vals in results.items():
-        print(f"{mode:<14} {statistics.median(vals):>24.0f} "
+        print(f"{mode:<24} {statistics.median(vals):>24.0f} "
               f"{', '.join(f'{v:.0f}' for v in vals):>24}")
 
 
