@@ -55,7 +55,7 @@ def _ours(steps: int, epochs: int, checkpoint_every: int, q: Any) -> None:
            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
 
 
-def _sb3(steps: int, epochs: int, checkpoint_every: int, q: Any) -> None:
+def _sb3(steps: int, epochs: int, q: Any) -> None:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -75,11 +75,11 @@ def _sb3(steps: int, epochs: int, checkpoint_every: int, q: Any) -> None:
     q.put((model.num_timesteps / elapsed, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024))
 
 
-def _measure(target: Any, steps: int, epochs: int, checkpoint_every: int
-             ) -> tuple[float, float]:
+def _measure(target: Any, *args: Any) -> tuple[float, float]:
+    """``target(*args, queue)`` in a fresh process; what it puts on the queue."""
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
-    p = ctx.Process(target=target, args=(steps, epochs, checkpoint_every, q))
+    p = ctx.Process(target=target, args=(*args, q))
     p.start()
     out = q.get()
     p.join()
@@ -97,8 +97,9 @@ def main() -> None:
     args = ap.parse_args()
     rows: dict[str, list[tuple[float, float]]] = {"smass-mj ppo-gae": [], "sb3 PPO": []}
     for _ in range(args.repeats):  # interleaved, so both see the same machine state
-        for name, target in (("smass-mj ppo-gae", _ours), ("sb3 PPO", _sb3)):
-            rows[name].append(_measure(target, args.steps, args.epochs, args.checkpoint_every))
+        rows["smass-mj ppo-gae"].append(
+            _measure(_ours, args.steps, args.epochs, args.checkpoint_every))
+        rows["sb3 PPO"].append(_measure(_sb3, args.steps, args.epochs))
     result: dict[str, Any] = {"steps": args.steps, "repeats": args.repeats,
                               "epochs": args.epochs, "checkpoint_every": args.checkpoint_every,
                               "rows": {}}

@@ -42,20 +42,18 @@ def _actions(n: int, steps: int, seed: int = 0) -> np.ndarray:
     return a
 
 
-def _timed(step: Callable[[int], None], n: int, seconds: float, repeats: int) -> list[float]:
-    rates = []
-    for _ in range(repeats):
-        k, start = 0, time.perf_counter()
-        while True:
-            step(k)
-            k += 1
-            if k % 16 == 0 and time.perf_counter() - start >= seconds:
-                break
-        rates.append(n * k / (time.perf_counter() - start))
-    return rates
+def _timed(step: Callable[[int], None], n: int, seconds: float) -> float:
+    """Agent-steps per second of ``step`` called for about ``seconds``."""
+    k, start = 0, time.perf_counter()
+    while True:
+        step(k)
+        k += 1
+        if k % 16 == 0 and time.perf_counter() - start >= seconds:
+            break
+    return n * k / (time.perf_counter() - start)
 
 
-def _raw(n: int, seconds: float, repeats: int) -> list[float]:
+def _raw(n: int, seconds: float) -> float:
     from smass_mj.backends import BatchBackend
     from smass_mj.envs import make_vec
 
@@ -74,19 +72,19 @@ def _raw(n: int, seconds: float, repeats: int) -> list[float]:
         b.step(nstep=sub)
         b.ray(pnt, vec, None, True, e.index.own_body)
 
-    return _timed(step, n, seconds, repeats)
+    return _timed(step, n, seconds)
 
 
-def _vector(n: int, seconds: float, repeats: int) -> list[float]:
+def _vector(n: int, seconds: float) -> float:
     from smass_mj.envs import make_vec
 
     venv = make_vec(SCENARIO, n, seed=0)
     venv.reset(seed=0)
     acts = _actions(n, 4096)
-    return _timed(lambda k: venv.step(acts[k % 4096]), n, seconds, repeats)
+    return _timed(lambda k: venv.step(acts[k % 4096]), n, seconds)
 
 
-def _single(n: int, seconds: float, repeats: int) -> list[float]:
+def _single(n: int, seconds: float) -> float:
     from smass_mj.envs import ShipEnv
 
     env = ShipEnv(SCENARIO)
@@ -98,10 +96,10 @@ def _single(n: int, seconds: float, repeats: int) -> list[float]:
         if te or tr:
             env.reset()
 
-    return _timed(step, 1, seconds, repeats)
+    return _timed(step, 1, seconds)
 
 
-def _sync(n: int, seconds: float, repeats: int) -> list[float]:
+def _sync(n: int, seconds: float) -> float:
     import gymnasium as gym
 
     from smass_mj.envs import ShipEnv
@@ -109,30 +107,28 @@ def _sync(n: int, seconds: float, repeats: int) -> list[float]:
     venv = gym.vector.SyncVectorEnv([lambda: ShipEnv(SCENARIO) for _ in range(n)])
     venv.reset(seed=0)
     acts = _actions(n, 4096)
-    return _timed(lambda k: venv.step(acts[k % 4096]), n, seconds, repeats)
+    return _timed(lambda k: venv.step(acts[k % 4096]), n, seconds)
 
 
-KINDS: dict[str, Callable[[int, float, int], list[float]]] = {
+KINDS: dict[str, Callable[[int, float], float]] = {
     "raw": _raw, "vector": _vector, "single": _single, "sync": _sync}
 
 
-def _child(kind: str, n: int, seconds: float, repeats: int, q: Any) -> None:
-    rates = KINDS[kind](n, seconds, repeats)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    q.put((rates, peak_mb))
+def _child(kind: str, n: int, seconds: float, q: Any) -> None:
+    rate = KINDS[kind](n, seconds)
+    q.put((rate, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
 
 
-def measure(kind: str, n: int, seconds: float, repeats: int) -> dict[str, Any]:
-    """One configuration in a fresh process, ``repeats`` runs of ``seconds`` in it:
-    median rate, all rates, peak RSS (MB)."""
+def measure(kind: str, n: int, seconds: float) -> tuple[float, float]:
+    """One configuration for about ``seconds`` in a fresh process: (agent-steps/s, peak
+    RSS in MB)."""
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
-    p = ctx.Process(target=_child, args=(kind, n, seconds, repeats, q))
+    p = ctx.Process(target=_child, args=(kind, n, seconds, q))
     p.start()
-    rates, peak = q.get()
+    rate, peak = q.get()
     p.join()
-    return {"kind": kind, "num_envs": n, "median_steps_per_s": statistics.median(rates),
-            "rates": rates, "peak_rss_mb": peak}
+    return rate, peak
 
 
 def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
@@ -140,17 +136,17 @@ def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
     """Measure (a)-(d); returns rows and the ratios the targets are stated in."""
     plan = [("raw", n) for n in sizes] + [("vector", n) for n in sizes] + [
         ("single", 1), ("sync", 16)]
-    runs: dict[tuple[str, int], list[dict[str, Any]]] = {c: [] for c in plan}
+    runs: dict[tuple[str, int], list[tuple[float, float]]] = {c: [] for c in plan}
     for r in range(repeats):
         for kind, n in plan:
             if progress:
                 progress(f"round {r + 1}/{repeats}: {kind} N={n}")
-            runs[kind, n].append(measure(kind, n, seconds, 1))
+            runs[kind, n].append(measure(kind, n, seconds))
     rows = []
     for (kind, n), ms in runs.items():
-        rates = [m["rates"][0] for m in ms]
+        rates = [rate for rate, _ in ms]
         rows.append({"kind": kind, "num_envs": n, "median_steps_per_s": statistics.median(rates),
-                     "rates": rates, "peak_rss_mb": max(m["peak_rss_mb"] for m in ms)})
+                     "rates": rates, "peak_rss_mb": max(peak for _, peak in ms)})
 
     def rate(kind: str, n: int) -> float:
         return next((r["median_steps_per_s"] for r in rows

@@ -17,7 +17,7 @@ LABELS = {"raw": "(a) raw mujoco.batch + rays", "vector": "(b) vector env step",
 def add_parser(sub: Any) -> None:
     p = sub.add_parser("bench", help="measure environment throughput")
     p.add_argument("--sizes", default="1,16,64,256", help="batch sizes for (a) and (b)")
-    p.add_argument("--seconds", type=float, default=2.0, help="seconds per repeat")
+    p.add_argument("--seconds", type=float, default=2.0, help="seconds per measurement")
     p.add_argument("--repeats", type=int, default=3,
                    help="interleaved rounds, each measuring every configuration once")
     p.add_argument("--json", type=Path, help="also write the results here")
