@@ -106,7 +106,6 @@ def build(e: Engine) -> np.ndarray:
 
 def ship_features(e: Engine) -> np.ndarray:
     """Features of the K nearest target ships, (N, 11 K); see the module docstring."""
-
     k = e.options.target_ship_obs
     n = e.num_envs
     out = np.zeros((n, k, SHIP_FEATURES))

@@ -1,12 +1,13 @@
 """The training loop shared by every algorithm: run directory, logging, checkpoints, resume.
 
 One pass of the loop is one ``Trainer.iterate()`` (a rollout and its update), then one
-metrics row (``metrics.csv``; TensorBoard receives the rows at each checkpoint). Whenever the success rate (then mean return)
-of the last ``best_window`` episodes beats the best so far, that state is kept in memory as
-the new best; every ``checkpoint_every`` updates ``best.pt`` (if a new best came since the
-last write) and then ``checkpoint.pt`` are written, so the two on disk always agree on what
-the best score was (a resumed run never overwrites a better ``best.pt`` with a worse one),
-and the loop does not stop for a disk write at every improvement. At the end, or on Ctrl-C / SIGTERM (the
+metrics row (``metrics.csv``; TensorBoard receives the rows at each checkpoint). Whenever
+the success rate (then mean return) of the last ``best_window`` episodes beats the best so
+far, that state is kept in memory as the new best; every ``checkpoint_every`` updates
+``best.pt`` (if a new best came since the last write) and then ``checkpoint.pt`` are
+written, so the two on disk always agree on what the best score was (a resumed run never
+overwrites a better ``best.pt`` with a worse one), and the loop does not stop for a disk
+write at every improvement. At the end, or on Ctrl-C / SIGTERM (the
 current update finishes first; a second Ctrl-C aborts at once), a final ``checkpoint.pt``
 is saved, ``best.pt`` exists (the final state if no window ever filled) and
 ``policy.safetensors`` is exported from it.
@@ -188,6 +189,16 @@ def _train(
 
     tb = _TensorBoard(run.tb_dir, purge_step=trainer.global_step + 1 if checkpoint else None)
     best_bytes: bytes | None = None  # the best state not yet written to best.pt
+
+    def write_checkpoint() -> None:
+        """TensorBoard's pending rows, ``best.pt`` if a new best is pending, ``checkpoint.pt``."""
+        nonlocal best_bytes
+        tb.write()
+        if best_bytes is not None:
+            write_checkpoint_bytes(run.best_path, best_bytes)
+            best_bytes = None
+        save_checkpoint(run.checkpoint_path, payload())
+
     total = config.run.total_steps
     console = Console(stderr=True, quiet=quiet)
     try:
@@ -225,11 +236,8 @@ def _train(
                     best = score
                     best_bytes = serialize_checkpoint(payload())
                 if trainer.updates % config.run.checkpoint_every == 0:
-                    tb.write()
-                    _write_checkpoints(run, best_bytes, payload())
-                    best_bytes = None
-        tb.write()
-        _write_checkpoints(run, best_bytes, payload())
+                    write_checkpoint()
+        write_checkpoint()
         if not run.best_path.exists():
             save_checkpoint(run.best_path, payload())
         export_policy(run.best_path, run.policy_path)
@@ -243,9 +251,9 @@ def _train(
 class _TensorBoard:
     """The metrics rows as TensorBoard scalars (``train/<column>`` at the row's step).
 
-    Rows are handed to the ``SummaryWriter`` in bursts, at every checkpoint: its writer
-    thread, woken for every scalar, measurably slowed the updates that ran alongside it
-    (docs/performance.md), and it only flushes its file every two minutes anyway.
+    Rows are handed to the ``SummaryWriter`` in bursts, at every checkpoint, and flushed to
+    its file with each burst: its writer thread, woken for every scalar, measurably slowed
+    the updates that ran alongside it (``benchmarks/loop_writes.py``, docs/performance.md).
     """
 
     def __init__(self, directory: Path, purge_step: int | None) -> None:
@@ -268,13 +276,6 @@ class _TensorBoard:
     def close(self) -> None:
         self.write()
         self.writer.close()
-
-
-def _write_checkpoints(run: RunDir, best_bytes: bytes | None, payload: dict[str, Any]) -> None:
-    """``best.pt`` (if a new best is pending), then ``checkpoint.pt``."""
-    if best_bytes is not None:
-        write_checkpoint_bytes(run.best_path, best_bytes)
-    save_checkpoint(run.checkpoint_path, payload)
 
 
 class _StopFlag:
