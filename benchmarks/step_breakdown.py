@@ -45,7 +45,7 @@ def bare_calls(k: int) -> dict[str, float]:
 
 
 def step_parts(k: int) -> dict[str, float]:
-    """The body of Engine.step, timed part by part (kept in step with engine.py)."""
+    """``Engine.step``'s own stages, called in its order and timed one by one."""
     env = ShipEnv("open")
     env.reset(seed=0)
     e = env.engine
@@ -59,39 +59,19 @@ def step_parts(k: int) -> dict[str, float]:
 
     for _ in range(k):
         t = time.perf_counter()
-        lim = e.ship.rudder_limit
-        command = e.rudder_commands(action)
-        np.minimum(np.maximum(command, -lim, out=command), lim, out=e._rudder_command)
-        e.target_ships.command()
-        before, rudder_before = e._position.copy(), e._rudder.copy()
+        before = e._command(action)
         t = tick("rudder command", t)
-        contacts = 0
-        for _ in range(e.n_substeps):
-            e.forces(e.backend.qfrc_applied)
-            e.backend.step()
-            contacts = contacts + e.backend.ncon()
-        e.collision = contacts > 0
-        e.time += e.dt
-        e.steps += 1
+        e._physics()
         t = tick("physics (force model + mj_step, x2)", t)
         e._sense()
         t = tick("rays", t)
-        e.update_target_geometry()
-        e.target_ships.observe()
+        e._observe_targets()
         t = tick("target geometry", t)
-        moved = e._position - before
-        e.path_length += np.hypot(moved[:, 0], moved[:, 1])
-        turned = e._rudder - rudder_before
-        e.rudder_rate = turned * (1.0 / e.dt)
-        e.rudder_activity += np.abs(turned)
-        np.minimum(e.min_clearance, e.nearest, out=e.min_clearance)
+        e._statistics(*before)
         t = tick("statistics", t)
         reward, _ = rewards.compute(e)
         t = tick("reward", t)
-        e.success = e.target_index >= e.n_targets
-        terminated = e.collision | e.success
-        _ = (e.time >= e.time_limit - 1e-9) & ~terminated
-        e.episode_return += reward
+        e._terminate(reward)
         t = tick("termination", t)
         e.observe()
         t = tick("observation", t)

@@ -427,13 +427,28 @@ class Engine:
 
         Envs whose episode ended must be :meth:`reset` before their next step (the faces
         do this: SAME_STEP autoreset in the vector env, ``reset()`` in the single env).
+        The stages below run in this order (``benchmarks/step_breakdown.py`` times each).
         """
+        before = self._command(actions)
+        self._physics()
+        self._sense()
+        self._observe_targets()
+        self._statistics(*before)
+        reward, _ = rewards.compute(self)
+        terminated, truncated = self._terminate(reward)
+        return self.observe(), reward, terminated, truncated
+
+    def _command(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Set the rudder commands of own ships and target ships; returns own ships'
+        (position, executed rudder) before the decision, for :meth:`_statistics`."""
         lim = self.ship.rudder_limit
         command = self.rudder_commands(actions)
         np.minimum(np.maximum(command, -lim, out=command), lim, out=self._rudder_command)
         self.target_ships.command()
-        before = self._position.copy()
-        rudder_before = self._rudder.copy()
+        return self._position.copy(), self._rudder.copy()
+
+    def _physics(self) -> None:
+        """``n_substeps`` physics steps, the force model before each; collisions."""
         qfrc = self.backend.qfrc_applied
         contacts = 0
         for _ in range(self.n_substeps):
@@ -443,22 +458,28 @@ class Engine:
         self.collision = contacts > 0
         self.time += self.dt
         self.steps += 1
-        self._sense()
+
+    def _observe_targets(self) -> None:
+        """Distance and bearing to the current target; target ships' encounters."""
         self.update_target_geometry()
         self.target_ships.observe()
-        moved = self._position - before
+
+    def _statistics(self, position_before: np.ndarray, rudder_before: np.ndarray) -> None:
+        """Path length, rudder rate and activity, minimum clearance of the decision."""
+        moved = self._position - position_before
         self.path_length += np.hypot(moved[:, 0], moved[:, 1])
         turned = self._rudder - rudder_before
         self.rudder_rate = turned * (1.0 / self.dt)
         self.rudder_activity += np.abs(turned)
         np.minimum(self.min_clearance, self.nearest, out=self.min_clearance)
 
-        reward, reached = rewards.compute(self)
+    def _terminate(self, reward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(terminated, truncated): all targets reached or a collision; the time limit."""
         self.success = self.target_index >= self.n_targets
         terminated = self.collision | self.success
         truncated = (self.time >= self.time_limit - 1e-9) & ~terminated
         self.episode_return += reward
-        return self.observe(), reward, terminated, truncated
+        return terminated, truncated
 
     # --- outputs -----------------------------------------------------------------------
 
