@@ -85,10 +85,9 @@ class BatchBackend:
 
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
             ids: np.ndarray | None = None) -> np.ndarray:
-        """Distances along each ray of simulations ``ids`` (all if None); misses read cutoff."""
-        dist, _ = self.batch.ray(pnt, vec, RAY_GROUPS, True, exclude, ids=ids)
-        dist[(dist < 0) | (dist > cutoff)] = cutoff
-        return dist
+        """Distances along each ray of simulations ``ids`` (all if None), (n, nray); -1
+        for a miss (``cutoff`` is the engine's to apply)."""
+        return self.batch.ray(pnt, vec, RAY_GROUPS, True, exclude, ids=ids)[0]
 
     def model_data(self, sim: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = self.batch.get_model(sim)
@@ -117,7 +116,7 @@ class SerialBackend:
         self.geom_aabb = model.geom_aabb[None]
         self._ncon = np.zeros(1, dtype=np.int32)
         self._geomid = np.zeros(0, dtype=np.int32)
-        self._dist = np.zeros(0)
+        self._dist = np.zeros((1, 0))
 
     def step(self) -> None:
         mujoco.mj_step(self.model, self.data)
@@ -136,17 +135,17 @@ class SerialBackend:
 
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
             ids: np.ndarray | None = None) -> np.ndarray:
-        """Distances along the rays of the one simulation; misses read cutoff."""
+        """Distances along the rays of the one simulation, (1, nray), all from the origin
+        ``pnt[0, 0]``; -1 for a miss or a hit beyond ``cutoff``. A view of a buffer the
+        next call overwrites."""
         nray = vec.shape[1]
-        if self._dist.shape[0] != nray:
+        if self._dist.shape[1] != nray:
             self._geomid = np.zeros(nray, dtype=np.int32)
-            self._dist = np.zeros(nray)
+            self._dist = np.zeros((1, nray))
         mujoco.mj_kinematics(self.model, self.data)  # rays see the current state, as Batch.ray
         mujoco.mj_multiRay(self.model, self.data, pnt[0, 0], vec[0].ravel(), RAY_GROUPS, 1,
-                           exclude, self._geomid, self._dist, None, nray, cutoff)
-        dist = self._dist.copy()
-        dist[(dist < 0) | (dist > cutoff)] = cutoff
-        return dist[None]
+                           exclude, self._geomid, self._dist[0], None, nray, cutoff)
+        return self._dist
 
     def model_data(self, sim: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The live model and data, with derived quantities (poses) made current."""

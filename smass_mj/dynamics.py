@@ -1,8 +1,9 @@
 """The ship force model: the design card's "plugin-like Python callback".
 
-Called before every physics step for all hulls of all simulations at once (one numpy
-expression over ``(nsim, n_hulls)`` arrays; ``mujoco.batch`` refuses MuJoCo's own
-``mjcb_control`` callbacks). It advances the steering gear and writes the Nomoto yaw
+Called before every physics step for all hulls of all simulations at once (one loop over
+``(nsim, n_hulls)`` arrays, compiled by numba so one call costs about as little for one
+ship as numpy's per-call overhead would for each of its five operations;
+``mujoco.batch`` refuses MuJoCo's own ``mjcb_control`` callbacks). It advances the steering gear and writes the Nomoto yaw
 moment into ``qfrc_applied``; the surge thrust set-point (the constant speed U) is the
 surge actuator's control. The linear hydrodynamic damping lives in the MJCF (see
 :mod:`smass_mj.world`), so the complete yaw equation the ship obeys is the first-order
@@ -20,6 +21,7 @@ is the paper's ideal command rudder.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from smass_mj.params import ShipParams
 from smass_mj.world import hull_gains
@@ -38,7 +40,6 @@ class ForceModel:
         self.max_step = ship.rudder_rate * dt
         self.rudder = np.zeros((nsim, n_hulls))  # executed (rad)
         self.command = np.zeros((nsim, n_hulls))  # commanded (rad), within the limit
-        self._move = np.zeros((nsim, n_hulls))
 
     def set_command(self, command: np.ndarray, ids: slice | np.ndarray = slice(None)) -> None:
         """Command rudder angles (rad); clipped to the rudder limit."""
@@ -51,8 +52,18 @@ class ForceModel:
         ``qfrc_applied`` is the ``(nsim, 3 * n_hulls)`` generalized force array; hull h's
         yaw dof is column ``3 h + 2``.
         """
-        np.subtract(self.command, self.rudder, out=self._move)
-        np.minimum(self._move, self.max_step, out=self._move)
-        np.maximum(self._move, -self.max_step, out=self._move)
-        self.rudder += self._move
-        np.multiply(self.rudder, self.moment_per_rad, out=qfrc_applied[:, 2::3])
+        steer(self.command, self.rudder, self.max_step, self.moment_per_rad, qfrc_applied)
+
+
+@njit(cache=True)
+def steer(command: np.ndarray, rudder: np.ndarray, max_step: float, moment_per_rad: float,
+          qfrc_applied: np.ndarray) -> None:
+    """One physics step of every steering gear, in place: each executed rudder angle
+    (rad) moves toward its command by at most ``max_step`` (rad); hull h's yaw moment
+    ``moment_per_rad * rudder`` goes to ``qfrc_applied[:, 3 h + 2]``."""
+    nsim, hulls = rudder.shape
+    for i in range(nsim):
+        for h in range(hulls):
+            move = min(max(command[i, h] - rudder[i, h], -max_step), max_step)
+            rudder[i, h] += move
+            qfrc_applied[i, 3 * h + 2] = rudder[i, h] * moment_per_rad

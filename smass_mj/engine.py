@@ -5,6 +5,11 @@ faces of this class; dynamics, sensing, reward and termination exist only here a
 modules it calls (:mod:`smass_mj.dynamics`, :mod:`smass_mj.observations`,
 :mod:`smass_mj.rewards`).
 
+The per-step arithmetic over the ``(N, ...)`` state arrays is written as loops over the
+envs, compiled by numba (``@njit``): one such call costs about what a single numpy
+operation costs on a small array, so a step is a handful of calls whatever N is, instead
+of a hundred numpy operations that each cost more than their arithmetic for one ship.
+
 Conventions (docs/conventions.md): world x, y in u, z up; heading psi in rad,
 counter-clockwise from +x; yaw rate r = dpsi/dt; rudder delta in rad, port negative,
 starboard positive (a starboard rudder turns the ship clockwise, r < 0). Relative bearings
@@ -19,6 +24,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from smass_mj import observations, rewards
 from smass_mj.backends import Backend, BatchBackend, SerialBackend
@@ -152,11 +158,11 @@ class Engine:
         # rangefinder geometry: beam i at relative bearing i * 360/beams clockwise
         nb = self.sensor.beams
         self.beam_bearings = np.arange(nb) * (2 * math.pi / nb)
+        self._beam_cos, self._beam_sin = np.cos(self.beam_bearings), np.sin(self.beam_bearings)
         self._discrete_rudder = np.radians(np.asarray(DISCRETE_RUDDER_DEG))
         self.forward_beams = np.flatnonzero(  # beams within +-45 deg of the bow
             np.cos(self.beam_bearings) >= math.cos(math.pi / 4) - 1e-9)
         self._ray_pnt = np.zeros((n, nb, 3))
-        self._ray_pnt[..., 2] = self.sensor.height
         self._ray_vec = np.zeros((n, nb, 3))
         # per-env scenario state
         self.seed = int(np.random.SeedSequence().entropy % 2**63) if seed is None else int(seed)
@@ -188,7 +194,17 @@ class Engine:
         self.path_length = np.zeros(n)
         self.rudder_activity = np.zeros(n)
         self.min_clearance = np.full(n, self.sensor.range)
-        self.reward_terms: dict[str, np.ndarray] = {}
+        # this step's reward terms, one column each (rewards.TERMS); reward_terms names them
+        self.reward_weights = rewards.weights(self.reward_params)
+        self.terms = np.zeros((n, len(rewards.TERMS)))
+        self.reward_terms: dict[str, np.ndarray] = {
+            name: self.terms[:, k] for k, name in enumerate(rewards.TERMS)}
+        # scratch of one step
+        self._contacts = np.zeros(n, dtype=np.int64)  # contacts summed over the substeps
+        self._position_before = np.zeros((n, 2))
+        self._rudder_before = np.zeros(n)
+        self._reached = np.zeros(n, dtype=bool)  # reached the current target this step
+        self._step_distance = np.zeros(n)  # distance to this step's target, before a switch
         self.observation_space, self.action_space = observations.spaces(self)
         self.reset(np.arange(n))
 
@@ -234,19 +250,14 @@ class Engine:
         """The current target's (x, y) (u), (N, 2); the last one once all are reached."""
         return self.target[:, :2]
 
-    def select_targets(self) -> None:
-        """Refresh ``target`` (x, y, radius of each env's current target) after
-        ``target_index`` changed; the last target stays once all are reached."""
-        idx = np.minimum(self.target_index, self.n_targets - 1)
-        self.target = self.target_xyr[self._rows, idx]
-
-    def update_target_geometry(self) -> None:
-        """Recompute ``target_distance`` (u) and ``target_bearing`` (rad, clockwise from
-        the bow, in [-pi, pi)) to the current target, for every env."""
-        d = self.target[:, :2] - self._position
-        self.target_distance = np.hypot(d[:, 0], d[:, 1])
-        b = self._heading - np.arctan2(d[:, 1], d[:, 0]) + math.pi
-        self.target_bearing = np.mod(b, 2 * math.pi) - math.pi
+    def select_targets(self, ids: np.ndarray) -> None:
+        """Refresh ``target`` (x, y, radius of the current target) of envs ``ids`` from
+        ``target_index`` (the last target stays once all are reached), and their
+        ``target_distance`` (u) and ``target_bearing`` (rad, clockwise from the bow, in
+        [-pi, pi))."""
+        _select_targets(ids, self.target_xyr, self.n_targets, self.target_index, self.target,
+                        self._position, self._heading, self.target_distance,
+                        self.target_bearing)
 
     def arena_bounds(self) -> tuple[float, float, float, float]:
         """(xmin, xmax, ymin, ymax) covering the arenas of every source (u)."""
@@ -369,12 +380,10 @@ class Engine:
         # step computes everything from the state written above (saves ~0.1 ms a reset)
         self._sense(ids)
         self.min_clearance[ids] = self.nearest[ids]
-        self.select_targets()
-        self.update_target_geometry()
+        self.select_targets(ids)
         self.prev_distance[ids] = self.target_distance[ids]
         self.target_ships.observe()
-        for term in self.reward_terms.values():
-            term[ids] = 0.0
+        self.terms[ids] = 0.0
         return self.observe()[ids]
 
     # --- step --------------------------------------------------------------------------
@@ -391,15 +400,16 @@ class Engine:
             if a.shape != (n,) and not (n == 1 and a.shape == ()):
                 raise ValueError(f"expected {n} discrete action(s), shape ({n},); got shape "
                                  f"{a.shape}")
-            if a.dtype.kind not in "iu":
-                if a.dtype.kind != "f" or not np.all(np.isfinite(a)) or np.any(a != np.round(a)):
+            if a.dtype != np.int64:
+                if a.dtype.kind not in "iuf" or (a.dtype.kind == "f" and (
+                        not np.all(np.isfinite(a)) or np.any(a != np.round(a)))):
                     raise ValueError(f"discrete actions must be integers in 0..4, got "
                                      f"{a.tolist()}")
                 a = a.astype(np.int64)
-            a = a.reshape(n)
-            if a.min() < 0 or a.max() >= len(DISCRETE_RUDDER_DEG):
+            angles = np.empty(n)
+            if not _discrete_angles(a.reshape(n), self._discrete_rudder, angles):
                 raise ValueError(f"discrete actions must be in 0..4, got {a.tolist()}")
-            return self._discrete_rudder[a]
+            return angles
         if a.shape != (n, 1) and not (n == 1 and a.shape in ((1,), ())):
             raise ValueError(f"expected continuous actions of shape ({n}, 1), got {a.shape}")
         a = a.reshape(n).astype(np.float64)
@@ -410,17 +420,19 @@ class Engine:
         return np.radians(CONTINUOUS_RUDDER_DEG) * np.clip(a, -1.0, 1.0)
 
     def _sense(self, ids: np.ndarray | None = None) -> None:
-        """Cast the rangefinder beams of every own ship (or of envs ``ids``)."""
-        sel = slice(None) if ids is None else ids
-        ang = self.heading[sel, None] - self.beam_bearings
-        pnt, vec = self._ray_pnt[sel], self._ray_vec[sel]
-        pnt[..., :2] = self.position[sel, None, :]
-        vec[..., 0] = np.cos(ang)
-        vec[..., 1] = np.sin(ang)
-        self.ranges[sel] = self.backend.ray(pnt, vec, self.index.own_body, self.sensor.range,
-                                            ids)
-        self.nearest[sel] = self.ranges[sel].min(axis=1)
-        self.nearest_ahead[sel] = self.ranges[sel][:, self.forward_beams].min(axis=1)
+        """Cast the rangefinder beams of every own ship (or of envs ``ids``): ``ranges``
+        (u, misses read R_radar), ``nearest`` and ``nearest_ahead``."""
+        if ids is None:
+            rows, pnt, vec = self._rows, self._ray_pnt, self._ray_vec
+        else:
+            rows = ids
+            pnt, vec = np.empty((len(ids),) + self._ray_pnt.shape[1:]), np.empty(
+                (len(ids),) + self._ray_vec.shape[1:])
+        _aim_beams(rows, self._position, self._heading, self._beam_cos, self._beam_sin,
+                   self.sensor.height, pnt, vec)
+        dist = self.backend.ray(pnt, vec, self.index.own_body, self.sensor.range, ids)
+        _read_ranges(rows, dist, self.sensor.range, self.forward_beams, self.ranges,
+                     self.nearest, self.nearest_ahead)
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Advance every env one decision; returns (obs, reward, terminated, truncated).
@@ -429,56 +441,53 @@ class Engine:
         do this: SAME_STEP autoreset in the vector env, ``reset()`` in the single env).
         The stages below run in this order (``benchmarks/step_breakdown.py`` times each).
         """
-        before = self._command(actions)
+        self._command(actions)
         self._physics()
         self._sense()
-        self._observe_targets()
-        self._statistics(*before)
-        reward, _ = rewards.compute(self)
+        self._advance()
+        self.target_ships.observe()
+        reward = rewards.compute(self, self._reached, self._step_distance)
         terminated, truncated = self._terminate(reward)
         return self.observe(), reward, terminated, truncated
 
-    def _command(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Set the rudder commands of own ships and target ships; returns own ships'
-        (position, executed rudder) before the decision, for :meth:`_statistics`."""
+    def _command(self, actions: Any) -> None:
+        """Set the rudder commands of own ships and target ships; keep own ships'
+        position and executed rudder before the decision, for :meth:`_advance`."""
         lim = self.ship.rudder_limit
         command = self.rudder_commands(actions)
         np.minimum(np.maximum(command, -lim, out=command), lim, out=self._rudder_command)
         self.target_ships.command()
-        return self._position.copy(), self._rudder.copy()
+        np.copyto(self._position_before, self._position)
+        np.copyto(self._rudder_before, self._rudder)
 
     def _physics(self) -> None:
-        """``n_substeps`` physics steps, the force model before each; collisions."""
+        """``n_substeps`` physics steps, the force model before each; counts contacts."""
         qfrc = self.backend.qfrc_applied
-        contacts = 0
+        contacts = self._contacts
+        contacts[:] = 0
         for _ in range(self.n_substeps):
             self.forces(qfrc)
             self.backend.step()
-            contacts = contacts + self.backend.ncon()
-        self.collision = contacts > 0
-        self.time += self.dt
-        self.steps += 1
+            np.add(contacts, self.backend.ncon(), out=contacts)
 
-    def _observe_targets(self) -> None:
-        """Distance and bearing to the current target; target ships' encounters."""
-        self.update_target_geometry()
-        self.target_ships.observe()
-
-    def _statistics(self, position_before: np.ndarray, rudder_before: np.ndarray) -> None:
-        """Path length, rudder rate and activity, minimum clearance of the decision."""
-        moved = self._position - position_before
-        self.path_length += np.hypot(moved[:, 0], moved[:, 1])
-        turned = self._rudder - rudder_before
-        self.rudder_rate = turned * (1.0 / self.dt)
-        self.rudder_activity += np.abs(turned)
-        np.minimum(self.min_clearance, self.nearest, out=self.min_clearance)
+    def _advance(self) -> None:
+        """Collision flags, clocks, target switching (with distance and bearing to the
+        current target), path length, rudder rate and activity, minimum clearance."""
+        _advance(self.dt, self._contacts, self.collision, self.time, self.steps,
+                 self._position, self._heading, self.target_xyr, self.n_targets,
+                 self.target_index, self.target, self.target_distance, self.target_bearing,
+                 self._reached, self._step_distance, self._position_before,
+                 self._rudder_before, self._rudder, self.rudder_rate, self.path_length,
+                 self.rudder_activity, self.nearest, self.min_clearance)
 
     def _terminate(self, reward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(terminated, truncated): all targets reached or a collision; the time limit."""
-        self.success = self.target_index >= self.n_targets
-        terminated = self.collision | self.success
-        truncated = (self.time >= self.time_limit - 1e-9) & ~terminated
-        self.episode_return += reward
+        """(terminated, truncated): all targets reached or a collision; the time limit.
+        Also sets ``success`` and adds ``reward`` to ``episode_return``."""
+        terminated = np.empty(self.num_envs, dtype=bool)
+        truncated = np.empty(self.num_envs, dtype=bool)
+        _episode_ends(self.target_index, self.n_targets, self.collision, self.time,
+                      self.time_limit, reward, self.episode_return, self.success, terminated,
+                      truncated)
         return terminated, truncated
 
     # --- outputs -----------------------------------------------------------------------
@@ -491,22 +500,22 @@ class Engine:
         """The info dict of env i, in Python scalars (see docs/env.md)."""
         sc = self.scenarios[i]
         return {
-            "time": float(self.time[i]),
-            "position": (float(self.position[i, 0]), float(self.position[i, 1])),
-            "heading": float(self.heading[i]),
-            "yaw_rate": float(self.yaw_rate[i]),
-            "rudder": float(self.rudder[i]),
-            "rudder_command": float(self.rudder_command[i]),
-            "min_obstacle_distance": float(self.nearest[i]),
-            "targets_reached": int(min(self.target_index[i], self.n_targets[i])),
-            "collision": bool(self.collision[i]),
-            "is_success": bool(self.success[i]),
-            "reward_terms": {k: float(v[i]) for k, v in self.reward_terms.items()},
-            "episode_return": float(self.episode_return[i]),
-            "episode_length": int(self.steps[i]),
-            "path_length": float(self.path_length[i]),
-            "rudder_activity": float(self.rudder_activity[i]),
-            "min_clearance": float(self.min_clearance[i]),
+            "time": self.time.item(i),
+            "position": (self._position.item(i, 0), self._position.item(i, 1)),
+            "heading": self._heading.item(i),
+            "yaw_rate": self._yaw_rate.item(i),
+            "rudder": self._rudder.item(i),
+            "rudder_command": self._rudder_command.item(i),
+            "min_obstacle_distance": self.nearest.item(i),
+            "targets_reached": min(self.target_index.item(i), self.n_targets.item(i)),
+            "collision": self.collision.item(i),
+            "is_success": self.success.item(i),
+            "reward_terms": dict(zip(rewards.TERMS, self.terms[i].tolist(), strict=True)),
+            "episode_return": self.episode_return.item(i),
+            "episode_length": self.steps.item(i),
+            "path_length": self.path_length.item(i),
+            "rudder_activity": self.rudder_activity.item(i),
+            "min_clearance": self.min_clearance.item(i),
             "scenario": sc.name if sc is not None else "",
             **self.target_ships.info(i),
         }
@@ -533,3 +542,129 @@ class Engine:
         }
         d.update(self.target_ships.infos())
         return d
+
+
+# --- compiled kernels of the step (loops over envs; units as in the module docstring) ----
+
+
+@njit(cache=True)
+def _discrete_angles(actions: np.ndarray, table: np.ndarray, out: np.ndarray) -> bool:
+    """``out[i] = table[actions[i]]``; False (out unfinished) if an action is out of range."""
+    for i in range(actions.shape[0]):
+        a = actions[i]
+        if a < 0 or a >= table.shape[0]:
+            return False
+        out[i] = table[a]
+    return True
+
+
+@njit(cache=True)
+def _aim_beams(rows: np.ndarray, position: np.ndarray, heading: np.ndarray,
+               beam_cos: np.ndarray, beam_sin: np.ndarray, height: float, pnt: np.ndarray,
+               vec: np.ndarray) -> None:
+    """Ray origins and unit directions of env ``rows[k]``'s beams into ``pnt[k]``,
+    ``vec[k]``: beam j at relative bearing b_j clockwise from the bow (``beam_cos``,
+    ``beam_sin`` = cos, sin b_j) points along world angle heading - b_j."""
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        ch, sh = math.cos(heading[i]), math.sin(heading[i])
+        for j in range(beam_cos.shape[0]):
+            pnt[k, j, 0] = position[i, 0]
+            pnt[k, j, 1] = position[i, 1]
+            pnt[k, j, 2] = height
+            vec[k, j, 0] = ch * beam_cos[j] + sh * beam_sin[j]  # cos(heading - b_j)
+            vec[k, j, 1] = sh * beam_cos[j] - ch * beam_sin[j]  # sin(heading - b_j)
+            vec[k, j, 2] = 0.0
+
+
+@njit(cache=True)
+def _read_ranges(rows: np.ndarray, dist: np.ndarray, cutoff: float, forward: np.ndarray,
+                 ranges: np.ndarray, nearest: np.ndarray, nearest_ahead: np.ndarray) -> None:
+    """Env ``rows[k]``'s ranges from the rays' ``dist[k]`` (misses, -1, and hits beyond
+    ``cutoff`` read ``cutoff``); their minimum, and the minimum over ``forward`` beams."""
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        low = cutoff
+        for j in range(dist.shape[1]):
+            d = dist[k, j]
+            if d < 0.0 or d > cutoff:
+                d = cutoff
+            ranges[i, j] = d
+            low = min(low, d)
+        nearest[i] = low
+        low = cutoff
+        for j in forward:
+            low = min(low, ranges[i, j])
+        nearest_ahead[i] = low
+
+
+@njit(cache=True)
+def _target_geometry(i: int, target: np.ndarray, position: np.ndarray, heading: np.ndarray,
+                     distance: np.ndarray, bearing: np.ndarray) -> None:
+    """Env i's distance (u) and relative bearing (rad, clockwise from the bow, in
+    [-pi, pi)) to its current target."""
+    dx = target[i, 0] - position[i, 0]
+    dy = target[i, 1] - position[i, 1]
+    distance[i] = math.hypot(dx, dy)
+    b = heading[i] - math.atan2(dy, dx) + math.pi
+    bearing[i] = b % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _select_targets(rows: np.ndarray, target_xyr: np.ndarray, n_targets: np.ndarray,
+                    target_index: np.ndarray, target: np.ndarray, position: np.ndarray,
+                    heading: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
+    """``target`` of envs ``rows`` from ``target_index`` (the last one once all are
+    reached), and the geometry to it."""
+    for i in rows:
+        k = min(target_index[i], n_targets[i] - 1)
+        target[i, :] = target_xyr[i, k, :]
+        _target_geometry(i, target, position, heading, distance, bearing)
+
+
+@njit(cache=True)
+def _advance(dt: float, contacts: np.ndarray, collision: np.ndarray, time: np.ndarray,
+             steps: np.ndarray, position: np.ndarray, heading: np.ndarray,
+             target_xyr: np.ndarray, n_targets: np.ndarray, target_index: np.ndarray,
+             target: np.ndarray, distance: np.ndarray, bearing: np.ndarray,
+             reached: np.ndarray, step_distance: np.ndarray, position_before: np.ndarray,
+             rudder_before: np.ndarray, rudder: np.ndarray, rudder_rate: np.ndarray,
+             path_length: np.ndarray, rudder_activity: np.ndarray, nearest: np.ndarray,
+             min_clearance: np.ndarray) -> None:
+    """Per env after the physics: a contact in any substep is a collision; the clocks
+    advance one decision of ``dt`` (s); a target is reached within its radius unless
+    the step collided, and the next one (if any) becomes current; the decision's path
+    length, rudder rate (rad/s) and activity (rad) and the minimum clearance."""
+    for i in range(contacts.shape[0]):
+        hit = contacts[i] > 0
+        collision[i] = hit
+        time[i] += dt
+        steps[i] += 1
+        _target_geometry(i, target, position, heading, distance, bearing)
+        step_distance[i] = distance[i]
+        reached[i] = distance[i] <= target[i, 2] and not hit and target_index[i] < n_targets[i]
+        if reached[i]:
+            target_index[i] += 1
+            k = min(target_index[i], n_targets[i] - 1)
+            target[i, :] = target_xyr[i, k, :]
+            _target_geometry(i, target, position, heading, distance, bearing)
+        path_length[i] += math.hypot(position[i, 0] - position_before[i, 0],
+                                     position[i, 1] - position_before[i, 1])
+        turned = rudder[i] - rudder_before[i]
+        rudder_rate[i] = turned * (1.0 / dt)
+        rudder_activity[i] += abs(turned)
+        min_clearance[i] = min(min_clearance[i], nearest[i])
+
+
+@njit(cache=True)
+def _episode_ends(target_index: np.ndarray, n_targets: np.ndarray, collision: np.ndarray,
+                  time: np.ndarray, time_limit: np.ndarray, reward: np.ndarray,
+                  episode_return: np.ndarray, success: np.ndarray, terminated: np.ndarray,
+                  truncated: np.ndarray) -> None:
+    """Success once every target is reached; terminated on success or collision;
+    truncated at the time limit (s) otherwise; the reward joins the episode's return."""
+    for i in range(reward.shape[0]):
+        success[i] = target_index[i] >= n_targets[i]
+        terminated[i] = collision[i] or success[i]
+        truncated[i] = time[i] >= time_limit[i] - 1e-9 and not terminated[i]
+        episode_return[i] += reward[i]

@@ -21,10 +21,12 @@ overtaken), which the geometry alone no longer shows once a manoeuvre has change
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 from gymnasium import spaces as gs
+from numba import njit
 
 from smass_mj.colregs import Encounter
 
@@ -80,28 +82,53 @@ def spaces(e: Engine) -> tuple[gs.Box, gs.Space]:
 
 def build(e: Engine) -> np.ndarray:
     """Observations of all envs, (N, obs_dim) float32, clipped into the space."""
-    lim = e.ship.rudder_limit
-    out = np.empty((e.num_envs, e.observation_space.shape[0]), dtype=np.float32)
-    nb = e.sensor.beams
-    if e.options.observation == "paper":
-        out[:, 0:2] = e.position
-        out[:, 2] = e.rudder
-        out[:, 3] = e.rudder_rate
-        out[:, 4:4 + nb] = e.ranges
-        col = 4 + nb
-    else:
-        out[:, :nb] = e.ranges * (1.0 / e.sensor.range)
-        out[:, nb] = e.rudder * (1.0 / lim)
-        out[:, nb + 1] = e.rudder_rate * (1.0 / max_rudder_rate(e))
-        out[:, nb + 2] = e.yaw_rate * (1.0 / (e.ship.K * lim))
-        out[:, nb + 3] = e.target_distance * (1.0 / D_SCALE)
-        out[:, nb + 4] = np.sin(e.target_bearing)
-        out[:, nb + 5] = np.cos(e.target_bearing)
-        col = nb + 6
-    if e.options.target_ship_obs:
-        out[:, col:] = ship_features(e)
     space = e.observation_space
-    return np.minimum(np.maximum(out, space.low, out=out), space.high, out=out)
+    out = np.empty((e.num_envs, space.shape[0]), dtype=np.float32)
+    lim = e.ship.rudder_limit
+    col = _fill(out, e.options.observation == "paper", e.ranges, e.position, e.rudder,
+                e.rudder_rate, e.yaw_rate, e.target_distance, e.target_bearing,
+                1.0 / e.sensor.range, 1.0 / lim, 1.0 / max_rudder_rate(e),
+                1.0 / (e.ship.K * lim), 1.0 / D_SCALE, space.low, space.high)
+    if e.options.target_ship_obs:
+        ships = out[:, col:]
+        ships[:] = ship_features(e)
+        np.minimum(np.maximum(ships, space.low[col:], out=ships), space.high[col:], out=ships)
+    return out
+
+
+@njit(cache=True)
+def _fill(out: np.ndarray, paper: bool, ranges: np.ndarray, position: np.ndarray,
+          rudder: np.ndarray, rudder_rate: np.ndarray, yaw_rate: np.ndarray,
+          distance: np.ndarray, bearing: np.ndarray, inv_range: float, inv_rudder: float,
+          inv_rate: float, inv_yaw_rate: float, inv_distance: float, low: np.ndarray,
+          high: np.ndarray) -> int:
+    """Write each env's own-ship part of the observation (the module docstring's
+    layout, scaled by the ``inv_*`` factors in the default preset), clipped to
+    [low, high]; returns the first column after it."""
+    nb = ranges.shape[1]
+    n = out.shape[0]
+    col = 4 + nb if paper else nb + 6
+    row = np.empty(col)
+    for i in range(n):
+        if paper:
+            row[0] = position[i, 0]
+            row[1] = position[i, 1]
+            row[2] = rudder[i]
+            row[3] = rudder_rate[i]
+            for j in range(nb):
+                row[4 + j] = ranges[i, j]
+        else:
+            for j in range(nb):
+                row[j] = ranges[i, j] * inv_range
+            row[nb] = rudder[i] * inv_rudder
+            row[nb + 1] = rudder_rate[i] * inv_rate
+            row[nb + 2] = yaw_rate[i] * inv_yaw_rate
+            row[nb + 3] = distance[i] * inv_distance
+            row[nb + 4] = math.sin(bearing[i])
+            row[nb + 5] = math.cos(bearing[i])
+        for j in range(col):
+            out[i, j] = min(max(row[j], low[j]), high[j])
+    return col
 
 
 def ship_features(e: Engine) -> np.ndarray:

@@ -35,25 +35,43 @@ starboard is compliant when an obstacle is within 2 S1 in the forward sector (+-
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
+
+from smass_mj.params import RewardParams
 
 if TYPE_CHECKING:
     from smass_mj.engine import Engine
 
+TERMS = ("goal_approach", "yaw", "target", "obstacle", "colregs")  # columns of e.terms
+# The weights array (:func:`weights`) holds these RewardParams fields in this order; the
+# kernel reads them by the index constants below.
+WEIGHTS = ("lambda_g", "tr", "lambda_a", "epsilon", "goal_reward", "collision_reward",
+           "safe_distance", "obstacle_inside_s1", "obstacle_in_radar", "lambda_c",
+           "progress", "heading", "target", "collision", "proximity", "time", "colregs")
+(LAMBDA_G, TR, LAMBDA_A, EPSILON, GOAL_REWARD, COLLISION_REWARD, S1, INSIDE_S1, IN_RADAR,
+ LAMBDA_C, PROGRESS, HEADING, TARGET, COLLISION, PROXIMITY, TIME, COLREGS) = range(17)
 
 
-def _advance_targets(e: Engine) -> tuple[np.ndarray, np.ndarray]:
-    """Switch envs that reached their target to the next; returns (reached, distance to
-    the target of this step, before any switch)."""
-    dist = e.target_distance
-    reached = (dist <= e.target[:, 2]) & ~e.collision & (e.target_index < e.n_targets)
-    if reached.any():
-        e.target_index += reached
-        e.select_targets()
-        e.update_target_geometry()
-    return reached, dist
+def weights(params: RewardParams) -> np.ndarray:
+    """``params`` as the float array :func:`compute`'s kernel reads (WEIGHTS order)."""
+    return np.array([float(getattr(params, name)) for name in WEIGHTS])
+
+
+@njit(cache=True)
+def obstacle_compliance(nearest_ahead: np.ndarray, command: np.ndarray, safe_distance: float,
+                        active: np.ndarray, ok: np.ndarray) -> None:
+    """The paper's rule without target ships, per env, in place: an obstacle within
+    2 S1 (u) in the forward sector makes the step an encounter (``active``), where only
+    a starboard command (rad, > 0) complies; otherwise holding course (|command| <
+    1e-3 rad) does."""
+    for i in range(nearest_ahead.shape[0]):
+        hazard = nearest_ahead[i] < 2.0 * safe_distance
+        active[i] = hazard
+        ok[i] = command[i] > 0.0 if hazard else abs(command[i]) < 1e-3
 
 
 def compliance(e: Engine) -> tuple[np.ndarray, np.ndarray]:
@@ -65,8 +83,10 @@ def compliance(e: Engine) -> tuple[np.ndarray, np.ndarray]:
     other envs have some) use the obstacle rule. Pure: it reads the engine state only.
     """
     cmd = e.rudder_command
-    hazard = e.nearest_ahead < 2 * e.reward_params.safe_distance
-    obstacle_ok = np.where(hazard, cmd > 0, np.abs(cmd) < 1e-3)
+    hazard = np.empty(e.num_envs, dtype=bool)
+    obstacle_ok = np.empty(e.num_envs, dtype=bool)
+    obstacle_compliance(e.nearest_ahead, cmd, e.reward_params.safe_distance, hazard,
+                        obstacle_ok)
     ts = e.target_ships
     if not (ts.k and ts.encounters is not None):
         return hazard, obstacle_ok
@@ -85,37 +105,58 @@ def compliance(e: Engine) -> tuple[np.ndarray, np.ndarray]:
             np.where(ships, np.where(active, ok, True).all(axis=1), obstacle_ok))
 
 
-def compute(e: Engine) -> tuple[np.ndarray, np.ndarray]:
-    """This step's reward of every env; advances targets. Returns (reward, reached)."""
-    p = e.reward_params
-    reached, d = _advance_targets(e)
-    nearest = e.nearest
+def compute(e: Engine, reached: np.ndarray, distance: np.ndarray) -> np.ndarray:
+    """This step's reward of every env, (N,); its terms go to ``e.reward_terms`` and
+    ``e.prev_distance`` becomes the current ``e.target_distance``.
+
+    ``reached``: the envs that reached their target this step; ``distance``: the distance
+    to the target of this step (u), before any switch to the next one.
+    """
     ts = e.target_ships
     if ts.k:  # judged once per step, on the latched encounters, by the traffic model
         active, ok = ts.colregs_active, ts.colregs_compliant
     else:
         active, ok = compliance(e)
-    if e.options.reward == "paper":
-        yaw = np.abs(e.target_bearing)
-        terms = {
-            "goal_approach": -p.lambda_g * d,
-            "yaw": p.tr * p.lambda_a * 2.0 ** ((p.epsilon * yaw) ** 2) * d,
-            "target": p.goal_reward * reached + p.collision_reward * e.collision,
-            "obstacle": np.where(nearest >= e.sensor.range, 0.0,
-                                 np.where(nearest < p.safe_distance, p.obstacle_inside_s1,
-                                          p.obstacle_in_radar)),
-            "colregs": p.lambda_c * d * ok,
-        }
-    else:
-        inside = np.maximum(p.safe_distance - nearest, 0.0) * (1.0 / p.safe_distance)
-        terms = {
-            "goal_approach": p.progress * (e.prev_distance - d),
-            "yaw": p.heading * np.cos(e.target_bearing),
-            "target": p.target * reached + p.collision * e.collision,
-            "obstacle": -p.proximity * np.minimum(inside, 1.0) - p.time,
-            "colregs": p.colregs * active * (2.0 * ok - 1.0),
-        }
-    e.prev_distance = e.target_distance.copy()
-    e.reward_terms = terms
-    return terms["goal_approach"] + terms["yaw"] + terms["target"] + terms["obstacle"] + \
-        terms["colregs"], reached
+    reward = np.empty(e.num_envs)
+    _terms(e.options.reward == "paper", e.reward_weights, reached, distance, e.prev_distance,
+           e.target_distance, e.target_bearing, e.collision, e.nearest, e.sensor.range,
+           active, ok, e.terms, reward)
+    return reward
+
+
+@njit(cache=True)
+def _terms(paper: bool, w: np.ndarray, reached: np.ndarray, distance: np.ndarray,
+           prev_distance: np.ndarray, target_distance: np.ndarray, bearing: np.ndarray,
+           collision: np.ndarray, nearest: np.ndarray, radar_range: float,
+           active: np.ndarray, ok: np.ndarray, terms: np.ndarray, reward: np.ndarray) -> None:
+    """Each env's five terms (columns in TERMS order) and their sum; then
+    ``prev_distance = target_distance``. The formulas are the module docstring's."""
+    s1 = w[S1]
+    for i in range(reward.shape[0]):
+        d = distance[i]
+        if paper:
+            yaw = abs(bearing[i])
+            goal = -w[LAMBDA_G] * d
+            heading = w[TR] * w[LAMBDA_A] * 2.0 ** ((w[EPSILON] * yaw) ** 2) * d
+            target = w[GOAL_REWARD] * reached[i] + w[COLLISION_REWARD] * collision[i]
+            if nearest[i] >= radar_range:
+                obstacle = 0.0
+            elif nearest[i] < s1:
+                obstacle = w[INSIDE_S1]
+            else:
+                obstacle = w[IN_RADAR]
+            colregs = w[LAMBDA_C] * d * ok[i]
+        else:
+            goal = w[PROGRESS] * (prev_distance[i] - d)
+            heading = w[HEADING] * math.cos(bearing[i])
+            target = w[TARGET] * reached[i] + w[COLLISION] * collision[i]
+            inside = max(s1 - nearest[i], 0.0) * (1.0 / s1)
+            obstacle = -w[PROXIMITY] * min(inside, 1.0) - w[TIME]
+            colregs = w[COLREGS] * active[i] * (2.0 * ok[i] - 1.0)
+        terms[i, 0] = goal
+        terms[i, 1] = heading
+        terms[i, 2] = target
+        terms[i, 3] = obstacle
+        terms[i, 4] = colregs
+        reward[i] = goal + heading + target + obstacle + colregs
+        prev_distance[i] = target_distance[i]
