@@ -54,8 +54,8 @@ class BatchBackend:
     def __init__(self, model: mujoco.MjModel, nsim: int, nthread: int = 0) -> None:
         self.nsim = nsim
         self.model = model
-        if not nthread:  # threads pay off only for large batches (measured: at 16 sims one
-            # thread stepped 2x faster than two; at 256, two threads 1.6x faster than one)
+        if not nthread:  # threads pay off only for large batches (the vector env's whole
+            # step at 16 and 32 sims was faster on one thread than on two; at 256 on two)
             nthread = len(os.sched_getaffinity(0)) if nsim >= PARALLEL_FROM else 1
         self.batch = batch.Batch(model, nsim, nthread, persistent=True)
         b = self.batch
@@ -70,6 +70,10 @@ class BatchBackend:
         self.geom_size = b.expand("geom_size")
         self.geom_rbound = b.expand("geom_rbound")
         self.geom_aabb = b.expand("geom_aabb")
+        self._ray_direct = hasattr(b, "_b") and hasattr(b, "_check")
+        self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # made by the first cast
+        self._ray_dist = np.zeros((0, 0))
+        self._ray_geom = np.zeros((0, 0), dtype=np.int32)
 
     def step(self) -> None:
         self.batch.step(nstep=1)
@@ -86,7 +90,30 @@ class BatchBackend:
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
             ids: np.ndarray | None = None) -> np.ndarray:
         """Distances along each ray of simulations ``ids`` (all if None), (n, nray); -1
-        for a miss (``cutoff`` is the engine's to apply)."""
+        for a miss (``cutoff`` is the engine's to apply).
+
+        For all simulations the cast goes straight to the batch's C entry point with
+        buffers made once: ``Batch.ray`` validates, broadcasts and allocates its
+        arguments on every call, which cost as much as the cast itself for 16 ships
+        (docs/performance.md). The result is a view the next call overwrites. A subset
+        (resets) and any MuJoCo whose entry point differs take ``Batch.ray``.
+        """
+        if (ids is None and self._ray_direct and pnt.shape == vec.shape
+                and pnt.shape[0] == self.nsim and pnt.flags.c_contiguous
+                and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64):
+            shape = pnt.shape[:2]
+            if self._ray_dist.shape != shape or self._ray_exclude[0, 0] != exclude:
+                self._ray_exclude = np.full(shape, exclude, dtype=np.int32)
+                self._ray_dist = np.zeros(shape)
+                self._ray_geom = np.zeros(shape, dtype=np.int32)
+            try:
+                nfail = self.batch._b.ray(None, pnt, vec, RAY_GROUPS, True, self._ray_exclude,
+                                          self._ray_dist, self._ray_geom, None)
+            except TypeError:  # another MuJoCo's private signature: use the public call
+                self._ray_direct = False
+            else:
+                self.batch._check(None, nfail)
+                return self._ray_dist
         return self.batch.ray(pnt, vec, RAY_GROUPS, True, exclude, ids=ids)[0]
 
     def model_data(self, sim: int) -> tuple[mujoco.MjModel, mujoco.MjData]:

@@ -58,19 +58,18 @@ def _raw(n: int, seconds: float) -> float:
     from smass_mj.envs import make_vec
 
     e = make_vec(SCENARIO, n, seed=0).engine  # the same compiled world and thread count
-    b = e.backend.batch if isinstance(e.backend, BatchBackend) else BatchBackend(
-        e.model, n).batch
+    backend = e.backend if isinstance(e.backend, BatchBackend) else BatchBackend(e.model, n)
     nb = e.sensor.beams
     pnt = np.zeros((n, nb, 3))
     pnt[..., 2] = e.sensor.height
     ang = e.beam_bearings
     vec = np.zeros((n, nb, 3))
     vec[..., 0], vec[..., 1] = np.cos(ang), np.sin(ang)
-    sub = e.n_substeps
+    sub, body, cutoff = e.n_substeps, e.index.own_body, e.sensor.range
 
     def step(_: int) -> None:
-        b.step(nstep=sub)
-        b.ray(pnt, vec, None, True, e.index.own_body)
+        backend.batch.step(nstep=sub)
+        backend.ray(pnt, vec, body, cutoff)  # the engine's own cast of every ship's beams
 
     return _timed(step, n, seconds)
 

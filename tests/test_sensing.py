@@ -132,3 +132,19 @@ def test_batch_sims_hold_different_layouts():
                            (a.ymin - y) / math.sin(ang) if math.sin(ang) < -1e-9 else math.inf):
                 d = min(d, wall_t)
             assert e.ranges[i, k] == pytest.approx(d, abs=1e-6), (i, k)
+
+
+def test_direct_batch_cast_equals_batch_ray():
+    """The engine's all-simulation cast (straight to the batch's C entry point) gives
+    exactly what the public ``Batch.ray`` gives for the same beams."""
+    from smass_mj.world import RAY_GROUPS
+
+    e = Engine(["env1", "env2", "random"], 6, seed=3)
+    for k in range(5):
+        e.step(np.full(6, k % 5))
+    pnt, vec = e._ray_pnt, e._ray_vec  # the last step's beams
+    direct = e.backend.ray(pnt, vec, e.index.own_body, R).copy()
+    assert e.backend._ray_direct
+    public, _ = e.backend.batch.ray(pnt, vec, RAY_GROUPS, True, e.index.own_body)
+    np.testing.assert_array_equal(direct, public)
+    assert (direct < R).any() and (direct > R).any()  # near and far returns compared
