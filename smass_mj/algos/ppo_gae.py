@@ -96,18 +96,23 @@ def compute_gae(
     otherwise (``last_value`` after the last step). ``A_t = delta_t + gamma * lam * A_{t+1}``,
     restarting where an episode ended. ``returns = advantages + values`` (critic targets).
     """
-    num_steps = rewards.shape[0]
-    advantages = torch.zeros_like(rewards)
-    next_advantage = torch.zeros_like(last_value)
+    # the recursion runs over numpy views of the tensors: the same arithmetic, and a
+    # numpy operation on one step's (N,) row costs a fraction of a torch one
+    r, v, final_v = rewards.numpy(), values.numpy(), final_values.numpy()
+    term, trunc = terminated.numpy(), truncated.numpy()
+    num_steps = r.shape[0]
+    advantages = np.zeros_like(r)
+    next_advantage = np.zeros_like(last_value.numpy())
     for t in reversed(range(num_steps)):
-        next_value = values[t + 1] if t + 1 < num_steps else last_value
-        next_value = torch.where(truncated[t], final_values[t], next_value)
-        next_value = next_value * (~terminated[t])
-        delta = rewards[t] + gamma * next_value - values[t]
-        episode_goes_on = ~(terminated[t] | truncated[t])
-        next_advantage = delta + gamma * lam * episode_goes_on * next_advantage
+        next_value = v[t + 1] if t + 1 < num_steps else last_value.numpy()
+        next_value = np.where(trunc[t], final_v[t], next_value)
+        next_value = next_value * (~term[t])
+        delta = r[t] + gamma * next_value - v[t]
+        episode_goes_on = ~(term[t] | trunc[t])
+        next_advantage = delta + gamma * lam * (next_advantage * episode_goes_on)  # float32
         advantages[t] = next_advantage
-    return advantages, advantages + values
+    advantages_t = torch.from_numpy(advantages)
+    return advantages_t, advantages_t + values
 
 
 class Trainer:
