@@ -596,8 +596,8 @@ def test_ppo_gae_samples_from_its_categorical_policy() -> None:
     torch.manual_seed(0)
     agent = ppo_gae.Agent(3, 5, 8)
     obs = torch.randn(1, 3).repeat(20_000, 1)
-    actions, logprob = agent.sample(obs)
+    actions, log_policy = agent.sample(obs)
     probs = agent.log_policy(obs[:1]).exp()[0]
     freq = torch.bincount(actions, minlength=5).float() / len(actions)
     assert torch.allclose(freq, probs, atol=0.015)
-    assert torch.allclose(logprob, probs.log()[actions])
+    assert torch.allclose(log_policy, probs.log().expand(len(actions), 5))

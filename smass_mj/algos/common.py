@@ -65,7 +65,10 @@ class ObsNormalizer:
         if not self.enabled:
             return
         batch = np.asarray(batch, dtype=np.float64)
-        b_mean, b_var, b_count = batch.mean(axis=0), batch.var(axis=0), batch.shape[0]
+        b_count = batch.shape[0]
+        b_mean = batch.sum(axis=0) / b_count  # np.mean and np.var's arithmetic, fewer calls
+        dev = batch - b_mean
+        b_var = (dev * dev).sum(axis=0) / b_count
         delta = b_mean - self.mean
         total = self.count + b_count
         self.mean = self.mean + delta * b_count / total

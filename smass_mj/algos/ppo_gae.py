@@ -72,11 +72,11 @@ class Agent(nn.Module):
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """An action drawn from pi(.|s) (inverse-CDF sampling, a fraction of
-        torch.multinomial's cost on small batches) and its log-probability."""
+        torch.multinomial's cost on small batches) and log pi(.|s) of every action."""
         log_p = self.log_policy(obs)
         u = torch.rand(log_p.shape[0], 1)
         action = (log_p.exp().cumsum(-1) < u).sum(-1).clamp(max=log_p.shape[-1] - 1)
-        return action, log_p.gather(-1, action[:, None]).squeeze(-1)
+        return action, log_p
 
 
 def compute_gae(
@@ -161,10 +161,9 @@ class Trainer:
         cfg = self.config
         shape = (cfg.num_steps, cfg.num_envs)
         obs_buf = torch.zeros(shape + (self.obs_dim,))  # normalised, as the networks saw them
+        final_obs_buf = torch.zeros(shape + (self.obs_dim,))  # likewise, of truncated episodes
         actions = torch.zeros(shape, dtype=torch.long)
-        logprobs = torch.zeros(shape)
-        values = torch.zeros(shape)
-        final_values = torch.zeros(shape)
+        log_policies = torch.zeros(shape + (self.n_actions,))  # log pi(.|s) of every action
         # env outputs are numpy; collected as numpy and turned into tensors once
         rewards_np = np.zeros(shape, dtype=np.float32)
         terminated_np = np.zeros(shape, dtype=bool)
@@ -174,8 +173,7 @@ class Trainer:
         with torch.inference_mode():
             for t in range(cfg.num_steps):
                 obs = torch.from_numpy(self.obs_norm.normalize(self.next_obs))
-                action, logprobs[t] = self.agent.sample(obs)
-                values[t] = self.agent.value(obs)
+                action, log_policies[t] = self.agent.sample(obs)
                 obs_buf[t], actions[t] = obs, action
                 next_obs, reward, term, trunc, infos = self.envs.step(action.numpy())
                 self.stats.record(infos)
@@ -184,15 +182,22 @@ class Trainer:
                 truncated_np[t] = trunc & ~terminated_np[t]
                 if truncated_np[t].any():
                     final_obs, _ = final_observations(infos, next_obs)
-                    v_final = self.agent.value(torch.from_numpy(self.obs_norm.normalize(final_obs)))
-                    final_values[t] = torch.where(torch.from_numpy(truncated_np[t]), v_final, 0.0)
+                    final_obs_buf[t] = torch.from_numpy(self.obs_norm.normalize(final_obs))
                 self.obs_norm.update(next_obs)
                 self.next_obs = next_obs
                 self.global_step += cfg.num_envs
+            # Neither network changes during the rollout, so the values of its states (and
+            # of the final states of truncated episodes) and the log-probabilities of the
+            # actions taken are computed after it, in one pass each.
             last_value = self.agent.value(torch.from_numpy(self.obs_norm.normalize(self.next_obs)))
-        last_value = last_value.clone()  # a normal tensor again
+            values = self.agent.value(obs_buf.view(-1, self.obs_dim)).view(shape)
+            final_values = self.agent.value(final_obs_buf.view(-1, self.obs_dim)).view(shape)
+            logprobs = log_policies.gather(-1, actions[..., None]).squeeze(-1)
+        # normal tensors again
+        last_value, values, logprobs = last_value.clone(), values.clone(), logprobs.clone()
         rewards = torch.from_numpy(rewards_np) * cfg.reward_scale
         terminated, truncated = torch.from_numpy(terminated_np), torch.from_numpy(truncated_np)
+        final_values = torch.where(truncated, final_values, 0.0)
         advantages, returns = self.estimate_advantages(
             rewards, values, terminated, truncated, final_values, last_value
         )
@@ -213,6 +218,10 @@ class Trainer:
             order = torch.randperm(batch_size)
             e_obs, e_actions, e_logprobs = b_obs[order], b_actions[order], b_logprobs[order]
             e_advantages, e_returns = b_advantages[order], b_returns[order]
+            if cfg.norm_adv:  # normalised per minibatch: each row below is one minibatch
+                rows = e_advantages.view(cfg.num_minibatches, minibatch_size)
+                rows = (rows - rows.mean(1, keepdim=True)) / (rows.std(1, keepdim=True) + 1e-8)
+                e_advantages = rows.view(-1)
             for start in range(0, batch_size, minibatch_size):
                 mb = slice(start, start + minibatch_size)
                 log_p = self.agent.log_policy(e_obs[mb])
@@ -221,8 +230,6 @@ class Trainer:
                 log_ratio = new_logprob - e_logprobs[mb]
                 ratio = log_ratio.exp()
                 adv = e_advantages[mb]
-                if cfg.norm_adv:
-                    adv = (adv - adv.mean()) / (adv.std() + 1e-8)
                 surrogate = torch.min(
                     ratio * adv, torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef) * adv
                 )
@@ -231,8 +238,12 @@ class Trainer:
 
                 self.optim.zero_grad()
                 (actor_loss + critic_loss).backward()
-                nn.utils.clip_grad_norm_(actor_params, cfg.max_grad_norm, foreach=True)
-                nn.utils.clip_grad_norm_(critic_params, cfg.max_grad_norm, foreach=True)
+                for params in (actor_params, critic_params):  # each network's norm on its own
+                    norm = nn.utils.get_total_norm([p.grad for p in params], foreach=True)
+                    # clip_grad_norm_'s coefficient; at >= 1 its clipping multiplies by 1
+                    if cfg.max_grad_norm / (norm + 1e-6) < 1.0:
+                        nn.utils.clip_grads_with_norm_(params, cfg.max_grad_norm, norm,
+                                                       foreach=True)
                 self.optim.step()
 
                 with torch.no_grad():
