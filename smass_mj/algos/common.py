@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from numba import njit
 from torch import nn
 
 
@@ -49,7 +50,9 @@ class ObsNormalizer:
 
     ``normalize(obs) = clip((obs - mean) / sqrt(var + eps), -clip, clip)``. With
     ``enabled=False`` it is the identity and ``update`` does nothing, so trainers call it
-    unconditionally.
+    unconditionally. Both run as compiled loops (numpy's arithmetic, in its order): a
+    rollout calls them on a few observations at every step, where numpy's per-call
+    overhead would be most of their cost.
     """
 
     def __init__(self, dim: int, enabled: bool = True, clip: float = 10.0, eps: float = 1e-8):
@@ -64,25 +67,19 @@ class ObsNormalizer:
         """Fold a (B, dim) batch of raw observations into the statistics."""
         if not self.enabled:
             return
-        batch = np.asarray(batch, dtype=np.float64)
-        b_count = batch.shape[0]
-        b_mean = batch.sum(axis=0) / b_count  # np.mean and np.var's arithmetic, fewer calls
-        dev = batch - b_mean
-        b_var = (dev * dev).sum(axis=0) / b_count
-        delta = b_mean - self.mean
-        total = self.count + b_count
-        self.mean = self.mean + delta * b_count / total
-        m2 = self.var * self.count + b_var * b_count + delta**2 * self.count * b_count / total
-        self.var = m2 / total
-        self.count = total
+        batch = np.asarray(batch, dtype=np.float64).reshape(-1, self.mean.shape[0])
+        self.mean, self.var = self.mean.copy(), self.var.copy()  # new arrays, as before
+        self.count = _chan_update(batch, self.mean, self.var, self.count)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Normalised float32 copy of ``obs`` (any leading shape)."""
         obs = np.asarray(obs, dtype=np.float32)
         if not self.enabled:
             return obs
-        z = (obs - self.mean) / np.sqrt(self.var + self.eps)
-        return np.clip(z, -self.clip, self.clip).astype(np.float32)
+        out = np.empty(obs.shape, dtype=np.float32)
+        _normalize(obs.reshape(-1, obs.shape[-1]), self.mean, self.var, self.eps, self.clip,
+                   out.reshape(-1, obs.shape[-1]))
+        return out
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -106,6 +103,45 @@ class ObsNormalizer:
         self.mean = mean
         self.var = state["var"].numpy().astype(np.float64)
         self.count = float(state["count"])
+
+
+@njit(cache=True)
+def _chan_update(batch: np.ndarray, mean: np.ndarray, var: np.ndarray, count: float) -> float:
+    """Fold ``batch`` (B, D) into ``mean``, ``var`` (in place) holding ``count`` samples;
+    returns the new count. The batch's moments are np.mean and np.var's (sums row by row),
+    then Chan et al.'s parallel combination."""
+    n, dim = batch.shape
+    total = count + n
+    for j in range(dim):
+        s = 0.0
+        for i in range(n):
+            s += batch[i, j]
+        b_mean = s / n
+        s = 0.0
+        for i in range(n):
+            d = batch[i, j] - b_mean
+            s += d * d
+        b_var = s / n
+        delta = b_mean - mean[j]
+        mean[j] = mean[j] + delta * n / total
+        m2 = var[j] * count + b_var * n + delta * delta * count * n / total
+        var[j] = m2 / total
+    return total
+
+
+@njit(cache=True)
+def _normalize(obs: np.ndarray, mean: np.ndarray, var: np.ndarray, eps: float, clip: float,
+               out: np.ndarray) -> None:
+    """``out = clip((obs - mean) / sqrt(var + eps), -clip, clip)`` row by row, in float64
+    (NaN stays NaN)."""
+    for i in range(obs.shape[0]):
+        for j in range(obs.shape[1]):
+            z = (np.float64(obs[i, j]) - mean[j]) / math.sqrt(var[j] + eps)
+            if z > clip:
+                z = clip
+            elif z < -clip:
+                z = -clip
+            out[i, j] = z
 
 
 def discounted_returns(

@@ -18,6 +18,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from smass_mj.algos.common import (
@@ -234,7 +235,8 @@ class Trainer:
                     ratio * adv, torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef) * adv
                 )
                 actor_loss = -surrogate.mean() - cfg.ent_coef * entropy
-                critic_loss = 0.5 * ((self.agent.value(e_obs[mb]) - e_returns[mb]) ** 2).mean()
+                # 0.5 * mean((V - G)^2), as one operation (the same arithmetic)
+                critic_loss = 0.5 * F.mse_loss(self.agent.value(e_obs[mb]), e_returns[mb])
 
                 self.optim.zero_grad()
                 (actor_loss + critic_loss).backward()
