@@ -593,11 +593,18 @@ def test_unknown_algorithm(tmp_path: Path) -> None:
 
 
 def test_ppo_gae_samples_from_its_categorical_policy() -> None:
+    """The rollout acts through a numpy copy of the actor and samples its softmax."""
+    from smass_mj.algos.common import NumpyMLP
+
     torch.manual_seed(0)
     agent = ppo_gae.Agent(3, 5, 8)
+    with torch.no_grad():  # a policy far from uniform, so the frequencies say something
+        agent.actor[-1].weight.mul_(1000.0)
     obs = torch.randn(1, 3).repeat(20_000, 1)
-    actions, log_policy = agent.sample(obs)
-    probs = agent.log_policy(obs[:1]).exp()[0]
-    freq = torch.bincount(actions, minlength=5).float() / len(actions)
-    assert torch.allclose(freq, probs, atol=0.015)
-    assert torch.allclose(log_policy, probs.log().expand(len(actions), 5))
+    logits = NumpyMLP(agent.actor)(obs.numpy())
+    np.testing.assert_allclose(logits, agent.actor(obs).detach().numpy(), rtol=1e-5, atol=1e-6)
+    actions = ppo_gae.sample_actions(logits)
+    probs = agent.log_policy(obs[:1]).exp()[0].detach()
+    assert probs.max() > 0.4 and probs.min() < 0.1
+    freq = torch.bincount(torch.from_numpy(actions), minlength=5).double() / len(actions)
+    assert torch.allclose(freq, probs.double(), atol=0.015)

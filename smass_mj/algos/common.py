@@ -1,6 +1,7 @@
 """What every algorithm shares, and nothing more.
 
 * :func:`mlp` — fully connected network with ReLU and orthogonal initialisation.
+* :class:`NumpyMLP` — a numpy copy of such a network, for acting during rollouts.
 * :class:`ObsNormalizer` — running mean / variance of observations, with a state dict.
 * :func:`discounted_returns` — bootstrapped Monte-Carlo returns (used by ``ppo`` and ``a2c``).
 * :func:`explained_variance` — how much of the returns' variance the critic explains.
@@ -37,6 +38,33 @@ def mlp(in_dim: int, out_dim: int, hidden: Sequence[int], out_gain: float = 1.0)
         last = width
     layers.append(_orthogonal(nn.Linear(last, out_dim), out_gain))
     return nn.Sequential(*layers)
+
+
+class NumpyMLP:
+    """A numpy copy of an :func:`mlp` network's weights that evaluates it on float32
+    numpy input: for acting on a few observations at a time, where torch's overhead per
+    layer and module call is most of the cost. It does not follow later changes of the
+    network: make a new one after each update."""
+
+    def __init__(self, net: nn.Sequential) -> None:
+        self.layers: list[tuple[np.ndarray, np.ndarray] | None] = []  # None: a ReLU
+        for module in net:
+            if isinstance(module, nn.Linear):
+                w = module.weight.detach().numpy()
+                self.layers.append((np.ascontiguousarray(w.T), module.bias.detach().numpy().copy()))
+            elif isinstance(module, nn.ReLU):
+                self.layers.append(None)
+            else:
+                raise TypeError(f"NumpyMLP takes Linear and ReLU layers, got {module}")
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        for layer in self.layers:
+            if layer is None:
+                np.maximum(x, 0.0, out=x)
+            else:
+                x = x @ layer[0]
+                x += layer[1]
+        return x
 
 
 def _orthogonal(layer: nn.Linear, gain: float) -> nn.Linear:

@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from smass_mj.algos.common import (
+    NumpyMLP,
     ObsNormalizer,
     RolloutStats,
     explained_variance,
@@ -71,13 +72,16 @@ class Agent(nn.Module):
         written out (torch.distributions.Categorical costs more than the network here)."""
         return torch.log_softmax(self.actor(obs), dim=-1)
 
-    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """An action drawn from pi(.|s) (inverse-CDF sampling, a fraction of
-        torch.multinomial's cost on small batches) and log pi(.|s) of every action."""
-        log_p = self.log_policy(obs)
-        u = torch.rand(log_p.shape[0], 1)
-        action = (log_p.exp().cumsum(-1) < u).sum(-1).clamp(max=log_p.shape[-1] - 1)
-        return action, log_p
+
+
+def sample_actions(logits: np.ndarray) -> np.ndarray:
+    """One action per row drawn from the categorical softmax(logits) (B, n_actions), by
+    inverse-CDF sampling (a fraction of torch.multinomial's cost on small batches); the
+    uniforms come from torch's generator, so a run's random stream is torch's alone."""
+    p = np.exp(logits - logits.max(axis=1, keepdims=True))  # unnormalised probabilities
+    cdf = np.cumsum(p, axis=1)
+    u = torch.rand(logits.shape[0], 1).numpy() * cdf[:, -1:]
+    return np.minimum((cdf < u).sum(axis=1), logits.shape[1] - 1)
 
 
 def compute_gae(
@@ -161,41 +165,44 @@ class Trainer:
         """One rollout of ``num_steps`` vector steps, then ``update_epochs`` of PPO updates."""
         cfg = self.config
         shape = (cfg.num_steps, cfg.num_envs)
-        obs_buf = torch.zeros(shape + (self.obs_dim,))  # normalised, as the networks saw them
-        final_obs_buf = torch.zeros(shape + (self.obs_dim,))  # likewise, of truncated episodes
-        actions = torch.zeros(shape, dtype=torch.long)
-        log_policies = torch.zeros(shape + (self.n_actions,))  # log pi(.|s) of every action
-        # env outputs are numpy; collected as numpy and turned into tensors once
+        # collected as numpy, turned into tensors once after the rollout
+        obs_np = np.zeros(shape + (self.obs_dim,), dtype=np.float32)  # normalised, as acted on
+        final_obs_np = np.zeros(shape + (self.obs_dim,), dtype=np.float32)  # of truncations
+        actions_np = np.zeros(shape, dtype=np.int64)
         rewards_np = np.zeros(shape, dtype=np.float32)
         terminated_np = np.zeros(shape, dtype=bool)
         truncated_np = np.zeros(shape, dtype=bool)
 
-        # --- rollout (no autograd: inference mode is no_grad without its bookkeeping) ------
-        with torch.inference_mode():
-            for t in range(cfg.num_steps):
-                obs = torch.from_numpy(self.obs_norm.normalize(self.next_obs))
-                action, log_policies[t] = self.agent.sample(obs)
-                obs_buf[t], actions[t] = obs, action
-                next_obs, reward, term, trunc, infos = self.envs.step(action.numpy())
-                self.stats.record(infos)
-                rewards_np[t] = reward
-                terminated_np[t] = term
-                truncated_np[t] = trunc & ~terminated_np[t]
-                if truncated_np[t].any():
-                    final_obs, _ = final_observations(infos, next_obs)
-                    final_obs_buf[t] = torch.from_numpy(self.obs_norm.normalize(final_obs))
-                self.obs_norm.update(next_obs)
-                self.next_obs = next_obs
-                self.global_step += cfg.num_envs
-            # Neither network changes during the rollout, so the values of its states (and
-            # of the final states of truncated episodes) and the log-probabilities of the
-            # actions taken are computed after it, in one pass each.
+        # --- rollout -------------------------------------------------------------------
+        # The actor acts through a numpy copy of its weights (NumpyMLP): on a rollout's
+        # num_envs observations torch's per-call overhead is most of a forward pass. The
+        # networks do not change during the rollout, so the values of its states (and of
+        # truncated episodes' final states) and the log-probabilities of the actions taken
+        # are computed by torch after it, in one pass each.
+        act = NumpyMLP(self.agent.actor)
+        for t in range(cfg.num_steps):
+            obs = self.obs_norm.normalize(self.next_obs)
+            action = sample_actions(act(obs))
+            obs_np[t], actions_np[t] = obs, action
+            next_obs, reward, term, trunc, infos = self.envs.step(action)
+            self.stats.record(infos)
+            rewards_np[t] = reward
+            terminated_np[t] = term
+            truncated_np[t] = trunc & ~terminated_np[t]
+            if truncated_np[t].any():
+                final_obs, _ = final_observations(infos, next_obs)
+                final_obs_np[t] = self.obs_norm.normalize(final_obs)
+            self.obs_norm.update(next_obs)
+            self.next_obs = next_obs
+            self.global_step += cfg.num_envs
+        obs_buf, actions = torch.from_numpy(obs_np), torch.from_numpy(actions_np)
+        with torch.no_grad():
             last_value = self.agent.value(torch.from_numpy(self.obs_norm.normalize(self.next_obs)))
             values = self.agent.value(obs_buf.view(-1, self.obs_dim)).view(shape)
-            final_values = self.agent.value(final_obs_buf.view(-1, self.obs_dim)).view(shape)
-            logprobs = log_policies.gather(-1, actions[..., None]).squeeze(-1)
-        # normal tensors again
-        last_value, values, logprobs = last_value.clone(), values.clone(), logprobs.clone()
+            final_values = self.agent.value(torch.from_numpy(final_obs_np).view(-1, self.obs_dim))
+            final_values = final_values.view(shape)
+            log_p = self.agent.log_policy(obs_buf.view(-1, self.obs_dim))
+            logprobs = log_p.gather(-1, actions.view(-1, 1)).view(shape)
         rewards = torch.from_numpy(rewards_np) * cfg.reward_scale
         terminated, truncated = torch.from_numpy(terminated_np), torch.from_numpy(truncated_np)
         final_values = torch.where(truncated, final_values, 0.0)
