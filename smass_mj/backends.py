@@ -12,6 +12,7 @@ reward code is one implementation whatever the batch size.
 
 from __future__ import annotations
 
+import copy
 import os
 from typing import Protocol
 
@@ -22,6 +23,9 @@ from mujoco import batch
 from smass_mj.world import RAY_GROUPS
 
 PARALLEL_FROM = 64  # simulations from which a batch steps on every CPU
+FEW = 8  # subsets up to this size cast their rays one simulation at a time
+# the per-simulation model fields (Batch.expand) that hold each simulation's layout
+EXPANDED = ("body_pos", "body_quat", "bvh_aabb", "geom_size", "geom_rbound", "geom_aabb")
 
 
 class Backend(Protocol):
@@ -64,12 +68,18 @@ class BatchBackend:
         self.qfrc_applied = b.bind("qfrc_applied")
         self.ctrl = b.bind("ctrl")
         self._ncon = b.bind("ncon")
-        self.body_pos = b.expand("body_pos")
+        self.body_pos = b.expand("body_pos")  # the EXPANDED fields
         self.body_quat = b.expand("body_quat")
         self.bvh_aabb = b.expand("bvh_aabb")
         self.geom_size = b.expand("geom_size")
         self.geom_rbound = b.expand("geom_rbound")
         self.geom_aabb = b.expand("geom_aabb")
+        self._scratch_model = copy.copy(model)  # for _ray_each: one simulation's fields
+        self._scratch_data = mujoco.MjData(self._scratch_model)
+        integration = mujoco.mjtState.mjSTATE_INTEGRATION
+        self._initial_state = np.empty(mujoco.mj_stateSize(model, integration))
+        mujoco.mj_getState(model, mujoco.MjData(model), self._initial_state, integration)
+        assert self._initial_state.shape == (b.nstate,)
         self._ray_direct = hasattr(b, "_b") and hasattr(b, "_check")
         self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # made by the first cast
         self._ray_dist = np.zeros((0, 0))
@@ -82,7 +92,10 @@ class BatchBackend:
         return self._ncon
 
     def reset(self, ids: np.ndarray) -> None:
-        self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        """Reset simulations ``ids`` to the model's defaults: each simulation of a batch is
+        its mjSTATE_INTEGRATION row, so this writes the default row into theirs (what
+        ``Batch.reset`` does, without waking the thread pool for a few rows)."""
+        self.batch.state[ids] = self._initial_state
 
     def forward(self, ids: np.ndarray) -> None:
         self.batch.forward(ids)
@@ -95,9 +108,15 @@ class BatchBackend:
         For all simulations the cast goes straight to the batch's C entry point with
         buffers made once: ``Batch.ray`` validates, broadcasts and allocates its
         arguments on every call, which cost as much as the cast itself for 16 ships
-        (docs/performance.md). The result is a view the next call overwrites. A subset
-        (resets) and any MuJoCo whose entry point differs take ``Batch.ray``.
+        (docs/performance.md). The result is a view the next call overwrites. A few
+        simulations (the resets of a step) are cast one by one in this thread, on a
+        scratch copy of the model holding that simulation's per-simulation fields and
+        of its positions (``mj_kinematics`` + ``mj_multiRay``, as ``Batch.ray`` does per
+        simulation): a batch call for them would wake its thread pool for little work.
+        Larger subsets, and any MuJoCo whose entry point differs, take ``Batch.ray``.
         """
+        if ids is not None and len(ids) <= FEW:
+            return self._ray_each(pnt, vec, exclude, cutoff, ids)
         if (ids is None and self._ray_direct and pnt.shape == vec.shape
                 and pnt.shape[0] == self.nsim and pnt.flags.c_contiguous
                 and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64):
@@ -115,6 +134,24 @@ class BatchBackend:
                 self.batch._check(None, nfail)
                 return self._ray_dist
         return self.batch.ray(pnt, vec, RAY_GROUPS, True, exclude, ids=ids)[0]
+
+    def _ray_each(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
+                  ids: np.ndarray) -> np.ndarray:
+        """Rays of simulations ``ids`` one at a time (see :meth:`ray`), each ship's from
+        ``pnt[k, 0]``; -1 for a miss (``cutoff`` only spares testing geoms beyond it)."""
+        m, d = self._scratch_model, self._scratch_data
+        nray = vec.shape[1]
+        dist = np.empty((len(ids), nray))
+        geomid = np.empty(nray, dtype=np.int32)
+        for k, i in enumerate(ids):
+            for name in EXPANDED:  # (bvh_aabb's expanded rows are the bodies', first)
+                values = getattr(self, name)[i]
+                getattr(m, name)[:len(values)] = values
+            d.qpos[:] = self.qpos[i]
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_multiRay(m, d, pnt[k, 0], vec[k].ravel(), RAY_GROUPS, 1, exclude, geomid,
+                               dist[k], None, nray, cutoff)
+        return dist
 
     def model_data(self, sim: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = self.batch.get_model(sim)
@@ -163,8 +200,8 @@ class SerialBackend:
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
             ids: np.ndarray | None = None) -> np.ndarray:
         """Distances along the rays of the one simulation, (1, nray), all from the origin
-        ``pnt[0, 0]``; -1 for a miss or a hit beyond ``cutoff``. A view of a buffer the
-        next call overwrites."""
+        ``pnt[0, 0]``; -1 for a miss (``cutoff`` only spares testing geoms beyond it). A
+        view of a buffer the next call overwrites."""
         nray = vec.shape[1]
         if self._dist.shape[1] != nray:
             self._geomid = np.zeros(nray, dtype=np.int32)

@@ -344,7 +344,7 @@ class Engine:
         """Start new episodes in envs ``ids``; returns their observations."""
         ids = np.asarray(ids, dtype=np.int64)
         if len(ids) == 0:
-            return self.observe()[ids]
+            return self.observe(ids)
         self.backend.reset(ids)
         sj, hj = self.options.start_jitter
         for i in ids:
@@ -365,17 +365,9 @@ class Engine:
                                      self.ship.speed * math.sin(psi), 0.0)
             self._hull_ctrl[i, 0] = (self.ship.speed, 0.0)
             self.target_ships.reset(int(i), sc)
-        self.forces.rudder[ids] = 0.0
-        self.forces.command[ids] = 0.0
-        self.time[ids] = 0.0
-        self.steps[ids] = 0
-        self.target_index[ids] = 0
-        self.rudder_rate[ids] = 0.0
-        self.collision[ids] = False
-        self.success[ids] = False
-        self.episode_return[ids] = 0.0
-        self.path_length[ids] = 0.0
-        self.rudder_activity[ids] = 0.0
+        _clear_episodes(ids, self.forces.rudder, self.forces.command, self.time, self.steps,
+                        self.target_index, self.rudder_rate, self.collision, self.success,
+                        self.episode_return, self.path_length, self.rudder_activity, self.terms)
         # no mj_forward: the rays compute the kinematics they need, and the next physics
         # step computes everything from the state written above (saves ~0.1 ms a reset)
         self._sense(ids)
@@ -383,8 +375,7 @@ class Engine:
         self.select_targets(ids)
         self.prev_distance[ids] = self.target_distance[ids]
         self.target_ships.observe()
-        self.terms[ids] = 0.0
-        return self.observe()[ids]
+        return self.observe(ids)
 
     # --- step --------------------------------------------------------------------------
 
@@ -453,12 +444,10 @@ class Engine:
     def _command(self, actions: Any) -> None:
         """Set the rudder commands of own ships and target ships; keep own ships'
         position and executed rudder before the decision, for :meth:`_advance`."""
-        lim = self.ship.rudder_limit
-        command = self.rudder_commands(actions)
-        np.minimum(np.maximum(command, -lim, out=command), lim, out=self._rudder_command)
+        _begin_decision(self.rudder_commands(actions), self.ship.rudder_limit,
+                        self._rudder_command, self._position, self._rudder,
+                        self._position_before, self._rudder_before)
         self.target_ships.command()
-        np.copyto(self._position_before, self._position)
-        np.copyto(self._rudder_before, self._rudder)
 
     def _physics(self) -> None:
         """``n_substeps`` physics steps, the force model before each; counts contacts."""
@@ -492,9 +481,9 @@ class Engine:
 
     # --- outputs -----------------------------------------------------------------------
 
-    def observe(self) -> np.ndarray:
-        """Observations of every env, (N, obs_dim) float32."""
-        return observations.build(self)
+    def observe(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """Observations of every env (or of envs ``ids``), (N, obs_dim) float32."""
+        return observations.build(self, ids)
 
     def info(self, i: int) -> dict[str, Any]:
         """The info dict of env i, in Python scalars (see docs/env.md)."""
@@ -556,6 +545,41 @@ def _discrete_angles(actions: np.ndarray, table: np.ndarray, out: np.ndarray) ->
             return False
         out[i] = table[a]
     return True
+
+
+@njit(cache=True)
+def _begin_decision(command: np.ndarray, limit: float, rudder_command: np.ndarray,
+                    position: np.ndarray, rudder: np.ndarray, position_before: np.ndarray,
+                    rudder_before: np.ndarray) -> None:
+    """Own ships' rudder commands clipped to +-limit (rad); their position and executed
+    rudder as the decision starts."""
+    for i in range(command.shape[0]):
+        rudder_command[i] = min(max(command[i], -limit), limit)
+        position_before[i, 0] = position[i, 0]
+        position_before[i, 1] = position[i, 1]
+        rudder_before[i] = rudder[i]
+
+
+@njit(cache=True)
+def _clear_episodes(ids: np.ndarray, rudder: np.ndarray, command: np.ndarray,
+                    time: np.ndarray, steps: np.ndarray, target_index: np.ndarray,
+                    rudder_rate: np.ndarray, collision: np.ndarray, success: np.ndarray,
+                    episode_return: np.ndarray, path_length: np.ndarray,
+                    rudder_activity: np.ndarray, terms: np.ndarray) -> None:
+    """Zero the episode state of envs ``ids`` (every hull's rudder and command too)."""
+    for i in ids:
+        rudder[i, :] = 0.0
+        command[i, :] = 0.0
+        time[i] = 0.0
+        steps[i] = 0
+        target_index[i] = 0
+        rudder_rate[i] = 0.0
+        collision[i] = False
+        success[i] = False
+        episode_return[i] = 0.0
+        path_length[i] = 0.0
+        rudder_activity[i] = 0.0
+        terms[i, :] = 0.0
 
 
 @njit(cache=True)

@@ -80,36 +80,38 @@ def spaces(e: Engine) -> tuple[gs.Box, gs.Space]:
     return obs, act
 
 
-def build(e: Engine) -> np.ndarray:
-    """Observations of all envs, (N, obs_dim) float32, clipped into the space."""
+def build(e: Engine, ids: np.ndarray | None = None) -> np.ndarray:
+    """Observations of all envs (or of envs ``ids``), (N, obs_dim) float32, clipped into
+    the space."""
     space = e.observation_space
-    out = np.empty((e.num_envs, space.shape[0]), dtype=np.float32)
+    rows = e._rows if ids is None else ids
+    out = np.empty((len(rows), space.shape[0]), dtype=np.float32)
     lim = e.ship.rudder_limit
-    col = _fill(out, e.options.observation == "paper", e.ranges, e.position, e.rudder,
+    col = _fill(out, rows, e.options.observation == "paper", e.ranges, e.position, e.rudder,
                 e.rudder_rate, e.yaw_rate, e.target_distance, e.target_bearing,
                 1.0 / e.sensor.range, 1.0 / lim, 1.0 / max_rudder_rate(e),
                 1.0 / (e.ship.K * lim), 1.0 / D_SCALE, space.low, space.high)
     if e.options.target_ship_obs:
         ships = out[:, col:]
-        ships[:] = ship_features(e)
+        ships[:] = ship_features(e)[rows]
         np.minimum(np.maximum(ships, space.low[col:], out=ships), space.high[col:], out=ships)
     return out
 
 
 @njit(cache=True)
-def _fill(out: np.ndarray, paper: bool, ranges: np.ndarray, position: np.ndarray,
-          rudder: np.ndarray, rudder_rate: np.ndarray, yaw_rate: np.ndarray,
-          distance: np.ndarray, bearing: np.ndarray, inv_range: float, inv_rudder: float,
-          inv_rate: float, inv_yaw_rate: float, inv_distance: float, low: np.ndarray,
-          high: np.ndarray) -> int:
-    """Write each env's own-ship part of the observation (the module docstring's
-    layout, scaled by the ``inv_*`` factors in the default preset), clipped to
-    [low, high]; returns the first column after it."""
+def _fill(out: np.ndarray, rows: np.ndarray, paper: bool, ranges: np.ndarray,
+          position: np.ndarray, rudder: np.ndarray, rudder_rate: np.ndarray,
+          yaw_rate: np.ndarray, distance: np.ndarray, bearing: np.ndarray, inv_range: float,
+          inv_rudder: float, inv_rate: float, inv_yaw_rate: float, inv_distance: float,
+          low: np.ndarray, high: np.ndarray) -> int:
+    """Write env ``rows[k]``'s own-ship part of the observation into ``out[k]`` (the
+    module docstring's layout, scaled by the ``inv_*`` factors in the default preset),
+    clipped to [low, high]; returns the first column after it."""
     nb = ranges.shape[1]
-    n = out.shape[0]
     col = 4 + nb if paper else nb + 6
     row = np.empty(col)
-    for i in range(n):
+    for k in range(rows.shape[0]):
+        i = rows[k]
         if paper:
             row[0] = position[i, 0]
             row[1] = position[i, 1]
@@ -127,7 +129,7 @@ def _fill(out: np.ndarray, paper: bool, ranges: np.ndarray, position: np.ndarray
             row[nb + 4] = math.sin(bearing[i])
             row[nb + 5] = math.cos(bearing[i])
         for j in range(col):
-            out[i, j] = min(max(row[j], low[j]), high[j])
+            out[k, j] = min(max(row[j], low[j]), high[j])
     return col
 
 

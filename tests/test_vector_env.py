@@ -135,3 +135,26 @@ def test_bench_measures_every_configuration_in_interleaved_rounds():
         assert len(r["rates"]) == 2 and all(rate > 0 for rate in r["rates"])
         assert r["median_steps_per_s"] == pytest.approx(np.median(r["rates"]))
     assert np.isnan(result["ratios"]["vector_16_over_sync_16"])  # no vector run at N = 16
+
+
+def test_batch_reset_writes_the_default_state_rows():
+    """BatchBackend.reset writes the model's default integration state into the reset
+    simulations' rows: the same rows Batch.reset leaves, the others untouched."""
+    import mujoco
+
+    from smass_mj.bench import _actions
+
+    venv = make_vec(["env1", "env2", "random"], 6, seed=0)
+    venv.reset(seed=0)
+    for a in _actions(6, 20):
+        venv.step(a)
+    backend = venv.engine.backend
+    before = backend.batch.state.copy()
+    ids = np.array([1, 4])
+    backend.reset(ids)
+    ours = backend.batch.state.copy()
+    backend.batch.state[:] = before
+    backend.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+    np.testing.assert_array_equal(ours, backend.batch.state)
+    np.testing.assert_array_equal(ours[[0, 2, 3, 5]], before[[0, 2, 3, 5]])
+    assert not np.array_equal(ours[1], before[1])
