@@ -12,7 +12,9 @@ Every measurement runs in a fresh process (so its peak memory is its own) for ab
 ``seconds``. The configurations are measured in ``repeats`` interleaved rounds (round 1
 measures every configuration once, then round 2, ...), so a drift of the machine's speed
 over minutes reaches all of them alike; the table reports each configuration's median
-agent-steps per second over the rounds.
+agent-steps per second over the rounds. The configurations a target ratio compares run
+next to each other within a round, and each ratio is the median of its per-round values
+(this machine's speed drifts by tens of percent over tens of seconds).
 Actions are "sticky" random rudder commands (kept for 5 steps on average) on ``env1``, so
 episodes end and autoresets are part of what is measured.
 """
@@ -130,11 +132,35 @@ def measure(kind: str, n: int, seconds: float) -> tuple[float, float]:
     return rate, peak
 
 
+def plan_round(sizes: tuple[int, ...]) -> list[tuple[str, int]]:
+    """One round's configurations, in order: raw and vector env of each size side by
+    side, and SyncVectorEnv and the single env right after the vector env at N = 16 (or
+    after the first size), so the configurations each ratio compares run next to each
+    other."""
+    plan: list[tuple[str, int]] = []
+    pair_after = 16 if 16 in sizes else sizes[0]
+    for n in sizes:
+        plan += [("raw", n), ("vector", n)]
+        if n == pair_after:
+            plan += [("sync", 16), ("single", 1)]
+    return plan
+
+
+RATIOS = {  # name -> (numerator, denominator) configurations
+    "vector_{big}_over_raw_{big}": (("vector", "big"), ("raw", "big")),
+    "vector_16_over_sync_16": (("vector", 16), ("sync", 16)),
+    "vector_{big}_over_sync_16": (("vector", "big"), ("sync", 16)),
+}
+
+
 def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
-              repeats: int = 3, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Measure (a)-(d); returns rows and the ratios the targets are stated in."""
-    plan = [("raw", n) for n in sizes] + [("vector", n) for n in sizes] + [
-        ("single", 1), ("sync", 16)]
+              repeats: int = 5, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Measure (a)-(d); returns rows and the ratios the targets are stated in.
+
+    Each ratio is computed within every round (its two configurations ran next to each
+    other, see :func:`plan_round`) and reported as the median over the rounds; the ratio
+    of the two medians is given beside it."""
+    plan = plan_round(sizes)
     runs: dict[tuple[str, int], list[tuple[float, float]]] = {c: [] for c in plan}
     for r in range(repeats):
         for kind, n in plan:
@@ -147,19 +173,29 @@ def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
         rows.append({"kind": kind, "num_envs": n, "median_steps_per_s": statistics.median(rates),
                      "rates": rates, "peak_rss_mb": max(peak for _, peak in ms)})
 
-    def rate(kind: str, n: int) -> float:
-        return next((r["median_steps_per_s"] for r in rows
-                     if r["kind"] == kind and r["num_envs"] == n), float("nan"))
-
     big = max(sizes)
+    nan = float("nan")
+
+    def rates(kind: str, n: int | str) -> list[float] | None:
+        key = (kind, big if n == "big" else int(n))
+        return [rate for rate, _ in runs[key]] if key in runs else None
+
+    ratios, ratios_of_medians, per_round = {}, {}, {}
+    for name, (num, den) in RATIOS.items():
+        name = name.format(big=big)
+        a, b = rates(*num), rates(*den)
+        if a is None or b is None:
+            ratios[name] = ratios_of_medians[name] = nan
+            continue
+        per_round[name] = [x / y for x, y in zip(a, b, strict=True)]
+        ratios[name] = statistics.median(per_round[name])
+        ratios_of_medians[name] = statistics.median(a) / statistics.median(b)
     return {
         "scenario": SCENARIO, "seconds": seconds, "repeats": repeats,
         "machine": {"cpus": len(os.sched_getaffinity(0)),
                     "python": platform.python_version(), "processor": platform.processor()},
         "rows": rows,
-        "ratios": {
-            f"vector_{big}_over_raw_{big}": rate("vector", big) / rate("raw", big),
-            "vector_16_over_sync_16": rate("vector", 16) / rate("sync", 16),
-            f"vector_{big}_over_sync_16": rate("vector", big) / rate("sync", 16),
-        },
+        "ratios": ratios,  # medians of the per-round ratios
+        "ratios_per_round": per_round,
+        "ratios_of_medians": ratios_of_medians,
     }

@@ -131,10 +131,27 @@ def test_bench_measures_every_configuration_in_interleaved_rounds():
     assert [s.split(":")[0] for s in seen] == ["round 1/2"] * 4 + ["round 2/2"] * 4
     kinds = {(r["kind"], r["num_envs"]) for r in result["rows"]}
     assert kinds == {("raw", 1), ("vector", 1), ("single", 1), ("sync", 16)}
+    rates = {}
     for r in result["rows"]:
         assert len(r["rates"]) == 2 and all(rate > 0 for rate in r["rates"])
         assert r["median_steps_per_s"] == pytest.approx(np.median(r["rates"]))
+        rates[r["kind"], r["num_envs"]] = r["rates"]
     assert np.isnan(result["ratios"]["vector_16_over_sync_16"])  # no vector run at N = 16
+    # ratios: the median over rounds of each round's own ratio
+    per_round = [v / w for v, w in zip(rates["vector", 1], rates["raw", 1], strict=True)]
+    assert result["ratios_per_round"]["vector_1_over_raw_1"] == pytest.approx(per_round)
+    assert result["ratios"]["vector_1_over_raw_1"] == pytest.approx(np.median(per_round))
+
+
+def test_bench_runs_the_configurations_of_each_ratio_side_by_side():
+    from smass_mj.bench import plan_round
+
+    plan = plan_round((1, 16, 64, 256))
+    assert sorted(plan) == sorted([("raw", n) for n in (1, 16, 64, 256)]
+                                  + [("vector", n) for n in (1, 16, 64, 256)]
+                                  + [("sync", 16), ("single", 1)])
+    for a, b in ((("vector", 256), ("raw", 256)), (("vector", 16), ("sync", 16))):
+        assert abs(plan.index(a) - plan.index(b)) == 1
 
 
 def test_batch_reset_writes_the_default_state_rows():

@@ -18,7 +18,7 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("bench", help="measure environment throughput")
     p.add_argument("--sizes", default="1,16,64,256", help="batch sizes for (a) and (b)")
     p.add_argument("--seconds", type=float, default=2.0, help="seconds per measurement")
-    p.add_argument("--repeats", type=int, default=3,
+    p.add_argument("--repeats", type=int, default=5,
                    help="interleaved rounds, each measuring every configuration once")
     p.add_argument("--json", type=Path, help="also write the results here")
     p.set_defaults(run=run)
@@ -49,7 +49,9 @@ def run(args: argparse.Namespace) -> int:
                        progress=lambda s: console.print(f"measuring {s} ...", style="dim"))
     console.print(table(result))
     for k, v in result["ratios"].items():
-        console.print(f"{k}: {v:.2f}")
+        rounds = ", ".join(f"{x:.2f}" for x in result["ratios_per_round"].get(k, []))
+        console.print(f"{k}: {v:.2f} (median of rounds: {rounds}; ratio of medians "
+                      f"{result['ratios_of_medians'][k]:.2f})")
     if args.json:
         args.json.write_text(json.dumps(result, indent=2) + "\n")
     return 0
