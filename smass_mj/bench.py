@@ -12,9 +12,10 @@ Every measurement runs in a fresh process (so its peak memory is its own) for ab
 ``seconds``. The configurations are measured in ``repeats`` interleaved rounds (round 1
 measures every configuration once, then round 2, ...), so a drift of the machine's speed
 over minutes reaches all of them alike; the table reports each configuration's median
-agent-steps per second over the rounds. The configurations a target ratio compares run
-next to each other within a round, and each ratio is the median of its per-round values
-(this machine's speed drifts by tens of percent over tens of seconds).
+agent-steps per second over the rounds. The target ratios are measured apart from the
+rows: both configurations of a ratio are built in one process and run alternately in
+short chunks, so that the machine's speed, which drifts by tens of percent within tens of
+seconds here, reaches both alike; each ratio is the median of ``repeats`` such pairs.
 Actions are "sticky" random rudder commands (kept for 5 steps on average) on ``env1``, so
 episodes end and autoresets are part of what is measured.
 """
@@ -44,18 +45,21 @@ def _actions(n: int, steps: int, seed: int = 0) -> np.ndarray:
     return a
 
 
-def _timed(step: Callable[[int], None], n: int, seconds: float) -> float:
-    """Agent-steps per second of ``step`` called for about ``seconds``."""
-    k, start = 0, time.perf_counter()
+Step = Callable[[int], None]  # advance a configuration once; the argument counts calls
+
+
+def _timed(step: Step, n: int, seconds: float, start_k: int = 0) -> tuple[float, int]:
+    """Run ``step`` for about ``seconds``: (agent-steps per second, the next call's k)."""
+    k, start = start_k, time.perf_counter()
     while True:
         step(k)
         k += 1
         if k % 16 == 0 and time.perf_counter() - start >= seconds:
             break
-    return n * k / (time.perf_counter() - start)
+    return n * (k - start_k) / (time.perf_counter() - start), k
 
 
-def _raw(n: int, seconds: float) -> float:
+def _raw(n: int) -> Step:
     from smass_mj.backends import BatchBackend
     from smass_mj.envs import make_vec
 
@@ -73,19 +77,19 @@ def _raw(n: int, seconds: float) -> float:
         backend.batch.step(nstep=sub)
         backend.ray(pnt, vec, body, cutoff)  # the engine's own cast of every ship's beams
 
-    return _timed(step, n, seconds)
+    return step
 
 
-def _vector(n: int, seconds: float) -> float:
+def _vector(n: int) -> Step:
     from smass_mj.envs import make_vec
 
     venv = make_vec(SCENARIO, n, seed=0)
     venv.reset(seed=0)
     acts = _actions(n, 4096)
-    return _timed(lambda k: venv.step(acts[k % 4096]), n, seconds)
+    return lambda k: venv.step(acts[k % 4096])
 
 
-def _single(n: int, seconds: float) -> float:
+def _single(n: int) -> Step:
     from smass_mj.envs import ShipEnv
 
     env = ShipEnv(SCENARIO)
@@ -97,10 +101,10 @@ def _single(n: int, seconds: float) -> float:
         if te or tr:
             env.reset()
 
-    return _timed(step, 1, seconds)
+    return step
 
 
-def _sync(n: int, seconds: float) -> float:
+def _sync(n: int) -> Step:
     import gymnasium as gym
 
     from smass_mj.envs import ShipEnv
@@ -108,28 +112,57 @@ def _sync(n: int, seconds: float) -> float:
     venv = gym.vector.SyncVectorEnv([lambda: ShipEnv(SCENARIO) for _ in range(n)])
     venv.reset(seed=0)
     acts = _actions(n, 4096)
-    return _timed(lambda k: venv.step(acts[k % 4096]), n, seconds)
+    return lambda k: venv.step(acts[k % 4096])
 
 
-KINDS: dict[str, Callable[[int, float], float]] = {
+KINDS: dict[str, Callable[[int], Step]] = {
     "raw": _raw, "vector": _vector, "single": _single, "sync": _sync}
+CHUNKS = 8  # a paired measurement alternates the two configurations this many times
 
 
 def _child(kind: str, n: int, seconds: float, q: Any) -> None:
-    rate = KINDS[kind](n, seconds)
+    rate, _ = _timed(KINDS[kind](n), 1 if kind == "single" else n, seconds)
     q.put((rate, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
+
+
+def _pair_child(a: tuple[str, int], b: tuple[str, int], seconds: float, q: Any) -> None:
+    steps = {c: KINDS[c[0]](c[1]) for c in (a, b)}
+    k = {c: 0 for c in (a, b)}
+    done = {c: 0.0 for c in (a, b)}  # agent-steps
+    spent = {c: 0.0 for c in (a, b)}
+    for chunk in range(CHUNKS + 1):  # chunk 0 warms both up and is not counted
+        for c in (a, b):
+            start = time.perf_counter()
+            rate, k[c] = _timed(steps[c], c[1], seconds / CHUNKS, k[c])
+            if chunk:
+                elapsed = time.perf_counter() - start
+                done[c] += rate * elapsed
+                spent[c] += elapsed
+    q.put(done[a] / spent[a] / (done[b] / spent[b]))
+
+
+def _spawn(target: Callable[..., None], *args: Any) -> Any:
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    p = ctx.Process(target=target, args=(*args, q))
+    p.start()
+    out = q.get()
+    p.join()
+    return out
 
 
 def measure(kind: str, n: int, seconds: float) -> tuple[float, float]:
     """One configuration for about ``seconds`` in a fresh process: (agent-steps/s, peak
     RSS in MB)."""
-    ctx = mp.get_context("spawn")
-    q = ctx.Queue()
-    p = ctx.Process(target=_child, args=(kind, n, seconds, q))
-    p.start()
-    rate, peak = q.get()
-    p.join()
+    rate, peak = _spawn(_child, kind, n, seconds)
     return rate, peak
+
+
+def measure_ratio(a: tuple[str, int], b: tuple[str, int], seconds: float) -> float:
+    """Throughput of configuration ``a`` over ``b``, both built in one fresh process and
+    run alternately, ``CHUNKS`` times ``seconds / CHUNKS`` each (after one warm-up
+    chunk), so that a drift of the machine's speed reaches both alike."""
+    return float(_spawn(_pair_child, a, b, seconds))
 
 
 def plan_round(sizes: tuple[int, ...]) -> list[tuple[str, int]]:
@@ -146,7 +179,7 @@ def plan_round(sizes: tuple[int, ...]) -> list[tuple[str, int]]:
     return plan
 
 
-RATIOS = {  # name -> (numerator, denominator) configurations
+RATIOS = {  # name -> (numerator, denominator) configurations; "big" is the largest size
     "vector_{big}_over_raw_{big}": (("vector", "big"), ("raw", "big")),
     "vector_16_over_sync_16": (("vector", 16), ("sync", 16)),
     "vector_{big}_over_sync_16": (("vector", "big"), ("sync", 16)),
@@ -157,9 +190,10 @@ def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
               repeats: int = 5, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Measure (a)-(d); returns rows and the ratios the targets are stated in.
 
-    Each ratio is computed within every round (its two configurations ran next to each
-    other, see :func:`plan_round`) and reported as the median over the rounds; the ratio
-    of the two medians is given beside it."""
+    Rows: ``repeats`` interleaved rounds of every configuration, each in its own process
+    (so its peak memory is its own). Ratios: ``repeats`` paired measurements of their two
+    configurations (:func:`measure_ratio`), reported as the median; the ratio of the two
+    rows' medians is given beside it."""
     plan = plan_round(sizes)
     runs: dict[tuple[str, int], list[tuple[float, float]]] = {c: [] for c in plan}
     for r in range(repeats):
@@ -174,28 +208,27 @@ def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
                      "rates": rates, "peak_rss_mb": max(peak for _, peak in ms)})
 
     big = max(sizes)
-    nan = float("nan")
-
-    def rates(kind: str, n: int | str) -> list[float] | None:
-        key = (kind, big if n == "big" else int(n))
-        return [rate for rate, _ in runs[key]] if key in runs else None
-
-    ratios, ratios_of_medians, per_round = {}, {}, {}
-    for name, (num, den) in RATIOS.items():
+    ratios, paired, of_medians = {}, {}, {}
+    for name, ends in RATIOS.items():
         name = name.format(big=big)
-        a, b = rates(*num), rates(*den)
-        if a is None or b is None:
-            ratios[name] = ratios_of_medians[name] = nan
+        a, b = ((kind, big if n == "big" else int(n)) for kind, n in ends)
+        if a not in runs or b not in runs:
+            ratios[name] = of_medians[name] = float("nan")
             continue
-        per_round[name] = [x / y for x, y in zip(a, b, strict=True)]
-        ratios[name] = statistics.median(per_round[name])
-        ratios_of_medians[name] = statistics.median(a) / statistics.median(b)
+        paired[name] = []
+        for r in range(repeats):
+            if progress:
+                progress(f"paired {r + 1}/{repeats}: {name}")
+            paired[name].append(measure_ratio(a, b, seconds))
+        ratios[name] = statistics.median(paired[name])
+        of_medians[name] = (statistics.median(x for x, _ in runs[a])
+                            / statistics.median(x for x, _ in runs[b]))
     return {
         "scenario": SCENARIO, "seconds": seconds, "repeats": repeats,
         "machine": {"cpus": len(os.sched_getaffinity(0)),
                     "python": platform.python_version(), "processor": platform.processor()},
         "rows": rows,
-        "ratios": ratios,  # medians of the per-round ratios
-        "ratios_per_round": per_round,
-        "ratios_of_medians": ratios_of_medians,
+        "ratios": ratios,  # medians of the paired measurements
+        "ratios_paired": paired,
+        "ratios_of_medians": of_medians,
     }

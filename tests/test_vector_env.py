@@ -128,7 +128,8 @@ def test_bench_measures_every_configuration_in_interleaved_rounds():
 
     seen: list[str] = []
     result = run_bench(sizes=(1,), seconds=0.05, repeats=2, progress=seen.append)
-    assert [s.split(":")[0] for s in seen] == ["round 1/2"] * 4 + ["round 2/2"] * 4
+    assert [s.split(":")[0] for s in seen] == ["round 1/2"] * 4 + ["round 2/2"] * 4 + [
+        "paired 1/2", "paired 2/2"] * 2  # vector_1_over_raw_1, vector_1_over_sync_16
     kinds = {(r["kind"], r["num_envs"]) for r in result["rows"]}
     assert kinds == {("raw", 1), ("vector", 1), ("single", 1), ("sync", 16)}
     rates = {}
@@ -137,10 +138,12 @@ def test_bench_measures_every_configuration_in_interleaved_rounds():
         assert r["median_steps_per_s"] == pytest.approx(np.median(r["rates"]))
         rates[r["kind"], r["num_envs"]] = r["rates"]
     assert np.isnan(result["ratios"]["vector_16_over_sync_16"])  # no vector run at N = 16
-    # ratios: the median over rounds of each round's own ratio
-    per_round = [v / w for v, w in zip(rates["vector", 1], rates["raw", 1], strict=True)]
-    assert result["ratios_per_round"]["vector_1_over_raw_1"] == pytest.approx(per_round)
-    assert result["ratios"]["vector_1_over_raw_1"] == pytest.approx(np.median(per_round))
+    # ratios: the median of paired runs, and the ratio of the rows' medians beside it
+    paired = result["ratios_paired"]["vector_1_over_raw_1"]
+    assert len(paired) == 2 and all(0 < x < 10 for x in paired)
+    assert result["ratios"]["vector_1_over_raw_1"] == pytest.approx(np.median(paired))
+    assert result["ratios_of_medians"]["vector_1_over_raw_1"] == pytest.approx(
+        np.median(rates["vector", 1]) / np.median(rates["raw", 1]))
 
 
 def test_bench_runs_the_configurations_of_each_ratio_side_by_side():
