@@ -22,7 +22,7 @@ from mujoco import batch
 
 from smass_mj.world import RAY_GROUPS
 
-PARALLEL_FROM = 64  # simulations from which a batch steps on every CPU
+PARALLEL_FROM = 32  # simulations from which a batch steps on every CPU
 FEW = 8  # subsets up to this size cast their rays one simulation at a time
 # the per-simulation model fields (Batch.expand) that hold each simulation's layout
 EXPANDED = ("body_pos", "body_quat", "bvh_aabb", "geom_size", "geom_rbound", "geom_aabb")
@@ -58,8 +58,10 @@ class BatchBackend:
     def __init__(self, model: mujoco.MjModel, nsim: int, nthread: int = 0) -> None:
         self.nsim = nsim
         self.model = model
-        if not nthread:  # threads pay off only for large batches (the vector env's whole
-            # step at 16 and 32 sims was faster on one thread than on two; at 256 on two)
+        if not nthread:  # threads pay off only for larger batches: the vector env's whole
+            # step on two threads against one (benchmarks/batch_threads.py, two runs) was
+            # 0.82-0.88x at 8 sims, 0.98-1.12x at 16, 1.05-1.17x at 32, 1.15-1.19x at 64
+            # and 128, 1.46-1.60x at 256
             nthread = len(os.sched_getaffinity(0)) if nsim >= PARALLEL_FROM else 1
         self.batch = batch.Batch(model, nsim, nthread, persistent=True)
         b = self.batch
