@@ -108,9 +108,9 @@ class BatchBackend:
         for a miss (``cutoff`` is the engine's to apply).
 
         For all simulations the cast goes straight to the batch's C entry point with
-        buffers made once: ``Batch.ray`` validates, broadcasts and allocates its
-        arguments on every call, which cost as much as the cast itself for 16 ships
-        (docs/performance.md). The result is a view the next call overwrites. A few
+        buffers made once (``Batch.ray`` validates, broadcasts and allocates its
+        arguments on every call; the engine's buffers already have the checked shapes and
+        types). The result is a view the next call overwrites. A few
         simulations (the resets of a step) are cast one by one in this thread, on a
         scratch copy of the model holding that simulation's per-simulation fields and
         of its positions (``mj_kinematics`` + ``mj_multiRay``, as ``Batch.ray`` does per
