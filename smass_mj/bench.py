@@ -121,7 +121,7 @@ CHUNKS = 8  # a paired measurement alternates the two configurations this many t
 
 
 def _child(kind: str, n: int, seconds: float, q: Any) -> None:
-    rate, _ = _timed(KINDS[kind](n), 1 if kind == "single" else n, seconds)
+    rate, _ = _timed(KINDS[kind](n), n, seconds)  # the single env's n is 1
     q.put((rate, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
 
 
@@ -168,8 +168,8 @@ def measure_ratio(a: tuple[str, int], b: tuple[str, int], seconds: float) -> flo
 def plan_round(sizes: tuple[int, ...]) -> list[tuple[str, int]]:
     """One round's configurations, in order: raw and vector env of each size side by
     side, and SyncVectorEnv and the single env right after the vector env at N = 16 (or
-    after the first size), so the configurations each ratio compares run next to each
-    other."""
+    after the first size), so the rows' medians that the ratios of medians compare come
+    from neighbouring measurements."""
     plan: list[tuple[str, int]] = []
     pair_after = 16 if 16 in sizes else sizes[0]
     for n in sizes:

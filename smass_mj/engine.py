@@ -416,9 +416,8 @@ class Engine:
         if ids is None:
             rows, pnt, vec = self._rows, self._ray_pnt, self._ray_vec
         else:
-            rows = ids
-            pnt, vec = np.empty((len(ids),) + self._ray_pnt.shape[1:]), np.empty(
-                (len(ids),) + self._ray_vec.shape[1:])
+            rows, shape = ids, (len(ids),) + self._ray_pnt.shape[1:]
+            pnt, vec = np.empty(shape), np.empty(shape)
         _aim_beams(rows, self._position, self._heading, self._beam_cos, self._beam_sin,
                    self.sensor.height, pnt, vec)
         dist = self.backend.ray(pnt, vec, self.index.own_body, self.sensor.range, ids)
@@ -635,15 +634,24 @@ def _target_geometry(i: int, target: np.ndarray, position: np.ndarray, heading: 
 
 
 @njit(cache=True)
+def _select_target(i: int, target_xyr: np.ndarray, n_targets: np.ndarray,
+                   target_index: np.ndarray, target: np.ndarray, position: np.ndarray,
+                   heading: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
+    """Env i's ``target`` from ``target_index`` (the last one once all are reached), and
+    the geometry to it."""
+    k = min(target_index[i], n_targets[i] - 1)
+    target[i, :] = target_xyr[i, k, :]
+    _target_geometry(i, target, position, heading, distance, bearing)
+
+
+@njit(cache=True)
 def _select_targets(rows: np.ndarray, target_xyr: np.ndarray, n_targets: np.ndarray,
                     target_index: np.ndarray, target: np.ndarray, position: np.ndarray,
                     heading: np.ndarray, distance: np.ndarray, bearing: np.ndarray) -> None:
-    """``target`` of envs ``rows`` from ``target_index`` (the last one once all are
-    reached), and the geometry to it."""
+    """:func:`_select_target` for envs ``rows``."""
     for i in rows:
-        k = min(target_index[i], n_targets[i] - 1)
-        target[i, :] = target_xyr[i, k, :]
-        _target_geometry(i, target, position, heading, distance, bearing)
+        _select_target(i, target_xyr, n_targets, target_index, target, position, heading,
+                       distance, bearing)
 
 
 @njit(cache=True)
@@ -669,9 +677,8 @@ def _advance(dt: float, contacts: np.ndarray, collision: np.ndarray, time: np.nd
         reached[i] = distance[i] <= target[i, 2] and not hit and target_index[i] < n_targets[i]
         if reached[i]:
             target_index[i] += 1
-            k = min(target_index[i], n_targets[i] - 1)
-            target[i, :] = target_xyr[i, k, :]
-            _target_geometry(i, target, position, heading, distance, bearing)
+            _select_target(i, target_xyr, n_targets, target_index, target, position, heading,
+                           distance, bearing)
         path_length[i] += math.hypot(position[i, 0] - position_before[i, 0],
                                      position[i, 1] - position_before[i, 1])
         turned = rudder[i] - rudder_before[i]

@@ -96,7 +96,6 @@ class ObsNormalizer:
         if not self.enabled:
             return
         batch = np.asarray(batch, dtype=np.float64).reshape(-1, self.mean.shape[0])
-        self.mean, self.var = self.mean.copy(), self.var.copy()  # new arrays, as before
         self.count = _chan_update(batch, self.mean, self.var, self.count)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:

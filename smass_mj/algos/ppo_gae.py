@@ -103,13 +103,14 @@ def compute_gae(
     """
     # the recursion runs over numpy views of the tensors: the same arithmetic, and a
     # numpy operation on one step's (N,) row costs a fraction of a torch one
-    r, v, final_v = rewards.numpy(), values.numpy(), final_values.numpy()
+    r, v, final_v, last_v = rewards.numpy(), values.numpy(), final_values.numpy(), \
+        last_value.numpy()
     term, trunc = terminated.numpy(), truncated.numpy()
     num_steps = r.shape[0]
     advantages = np.zeros_like(r)
-    next_advantage = np.zeros_like(last_value.numpy())
+    next_advantage = np.zeros_like(last_v)
     for t in reversed(range(num_steps)):
-        next_value = v[t + 1] if t + 1 < num_steps else last_value.numpy()
+        next_value = v[t + 1] if t + 1 < num_steps else last_v
         next_value = np.where(trunc[t], final_v[t], next_value)
         next_value = next_value * (~term[t])
         delta = r[t] + gamma * next_value - v[t]
