@@ -1,11 +1,11 @@
 """Two ways to run the same compiled world: many simulations at once, or one.
 
 Both expose live ``(nsim, ...)`` arrays of the state the engine reads and writes, and the
-same ``step``/``reset``/``forward``/``ray`` calls, so the engine's dynamics, sensing and
+same ``advance``/``reset``/``forward``/``ray`` calls, so the engine's dynamics, sensing and
 reward code is one implementation whatever the batch size.
 
-- :class:`BatchBackend`: ``mujoco.batch.Batch`` steps every simulation in C with the GIL
-  released and casts every ship's rays in one call.
+- :class:`BatchBackend`: ``mujoco.batch.Batch`` runs every simulation's substeps of a
+  decision in one call in C with the GIL released, and casts every ship's rays in one.
 - :class:`SerialBackend`: one ``MjData`` with ``mj_step`` and ``mj_multiRay``; the
   per-call overhead of a batch is larger than the work for a single ship.
 """
@@ -22,10 +22,11 @@ from mujoco import batch
 
 from smass_mj.world import RAY_GROUPS
 
+QFRC_APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED)
 PARALLEL_FROM = 32  # simulations from which a batch steps on every CPU
 FEW = 8  # subsets up to this size cast their rays one simulation at a time
 # the per-simulation model fields (Batch.expand) that hold each simulation's layout
-EXPANDED = ("body_pos", "body_quat", "bvh_aabb", "geom_size", "geom_rbound", "geom_aabb")
+EXPANDED = ("geom_pos", "geom_quat", "bvh_aabb", "geom_size", "geom_rbound", "geom_aabb")
 
 
 class Backend(Protocol):
@@ -35,15 +36,14 @@ class Backend(Protocol):
     qvel: np.ndarray
     qfrc_applied: np.ndarray
     ctrl: np.ndarray
-    body_pos: np.ndarray
-    body_quat: np.ndarray
+    geom_pos: np.ndarray
+    geom_quat: np.ndarray
     bvh_aabb: np.ndarray
     geom_size: np.ndarray
     geom_rbound: np.ndarray
     geom_aabb: np.ndarray
 
-    def step(self) -> None: ...
-    def ncon(self) -> np.ndarray: ...
+    def advance(self, plan: np.ndarray) -> np.ndarray: ...
     def reset(self, ids: np.ndarray) -> None: ...
     def forward(self, ids: np.ndarray) -> None: ...
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
@@ -63,15 +63,14 @@ class BatchBackend:
             # 0.82-0.88x at 8 sims, 0.98-1.12x at 16, 1.05-1.17x at 32, 1.15-1.19x at 64
             # and 128, 1.46-1.60x at 256
             nthread = len(os.sched_getaffinity(0)) if nsim >= PARALLEL_FROM else 1
-        self.batch = batch.Batch(model, nsim, nthread, persistent=True)
+        self.batch = batch.Batch(model, nsim, nthread, persistent=False)
         b = self.batch
         self.qpos = b.bind("qpos")
         self.qvel = b.bind("qvel")
         self.qfrc_applied = b.bind("qfrc_applied")
         self.ctrl = b.bind("ctrl")
-        self._ncon = b.bind("ncon")
-        self.body_pos = b.expand("body_pos")  # the EXPANDED fields
-        self.body_quat = b.expand("body_quat")
+        self.geom_pos = b.expand("geom_pos")  # the EXPANDED fields
+        self.geom_quat = b.expand("geom_quat")
         self.bvh_aabb = b.expand("bvh_aabb")
         self.geom_size = b.expand("geom_size")
         self.geom_rbound = b.expand("geom_rbound")
@@ -83,15 +82,20 @@ class BatchBackend:
         mujoco.mj_getState(model, mujoco.MjData(model), self._initial_state, integration)
         assert self._initial_state.shape == (b.nstate,)
         self._ray_direct = hasattr(b, "_b") and hasattr(b, "_check")
+        self._ncon: dict[str, np.ndarray] = {}  # rollout's record of contacts per substep
         self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # made by the first cast
         self._ray_dist = np.zeros((0, 0))
         self._ray_geom = np.zeros((0, 0), dtype=np.int32)
 
-    def step(self) -> None:
-        self.batch.step(nstep=1)
-
-    def ncon(self) -> np.ndarray:
-        return self._ncon
+    def advance(self, plan: np.ndarray) -> np.ndarray:
+        """Run ``plan.shape[1]`` physics substeps in every simulation, substep k with
+        ``qfrc_applied = plan[:, k]``, in one call; returns the contact counts after each
+        substep, ``(nsim, n_substeps)`` (a buffer the next call overwrites)."""
+        ncon = self._ncon.get("ncon")
+        if ncon is None or ncon.shape != plan.shape[:2]:
+            self._ncon = {"ncon": np.zeros(plan.shape[:2], dtype=np.int32)}
+        self.batch.rollout(plan.shape[1], plan, QFRC_APPLIED, ("ncon",), out=self._ncon)
+        return self._ncon["ncon"]
 
     def reset(self, ids: np.ndarray) -> None:
         """Reset simulations ``ids`` to the model's defaults: each simulation of a batch is
@@ -174,21 +178,25 @@ class SerialBackend:
         self.qvel = d.qvel[None]
         self.qfrc_applied = d.qfrc_applied[None]
         self.ctrl = d.ctrl[None]
-        self.body_pos = model.body_pos[None]
-        self.body_quat = model.body_quat[None]
+        self.geom_pos = model.geom_pos[None]
+        self.geom_quat = model.geom_quat[None]
         self.bvh_aabb = model.bvh_aabb[None]
         self.geom_size = model.geom_size[None]
         self.geom_rbound = model.geom_rbound[None]
         self.geom_aabb = model.geom_aabb[None]
-        self._ncon = np.zeros(1, dtype=np.int32)
+        self._ncon = np.zeros((1, 0), dtype=np.int32)
         self._geomid = np.zeros(0, dtype=np.int32)
         self._dist = np.zeros((1, 0))
 
-    def step(self) -> None:
-        mujoco.mj_step(self.model, self.data)
-
-    def ncon(self) -> np.ndarray:
-        self._ncon[0] = self.data.ncon
+    def advance(self, plan: np.ndarray) -> np.ndarray:
+        """As :meth:`BatchBackend.advance`, one ``mj_step`` per substep."""
+        m, d = self.model, self.data
+        if self._ncon.shape != plan.shape[:2]:
+            self._ncon = np.zeros(plan.shape[:2], dtype=np.int32)
+        for k in range(plan.shape[1]):
+            d.qfrc_applied[:] = plan[0, k]
+            mujoco.mj_step(m, d)
+            self._ncon[0, k] = d.ncon
         return self._ncon
 
     def reset(self, ids: np.ndarray) -> None:

@@ -1,11 +1,15 @@
 """The ship force model: the design card's "plugin-like Python callback".
 
-Called before every physics step for all hulls of all simulations at once (one loop over
-``(nsim, n_hulls)`` arrays, compiled by numba so one call costs about as little for one
-ship as numpy's per-call overhead would for each of its five operations;
-``mujoco.batch`` refuses MuJoCo's own ``mjcb_control`` callbacks). It advances the steering gear and writes the Nomoto yaw
-moment into ``qfrc_applied``; the surge thrust set-point (the constant speed U) is the
-surge actuator's control. The linear hydrodynamic damping lives in the MJCF (see
+Called once per decision for all hulls of all simulations at once (one loop over
+``(nsim, n_substeps, n_hulls)``, compiled by numba; ``mujoco.batch`` refuses MuJoCo's own
+``mjcb_control`` callbacks), it writes the generalized forces of every physics substep of
+the coming decision: it advances the steering gear substep by substep and puts the Nomoto
+yaw moment of each into that substep's ``qfrc_applied`` row. MuJoCo then runs all substeps
+in one call that sets ``qfrc_applied`` before each (``Batch.rollout``), which is exact
+because these forces depend only on the rudder, whose motion within a decision is fixed by
+the command; forces that depend on the state within a decision belong in the MJCF, where
+MuJoCo integrates them implicitly, like the damping below. The surge thrust set-point (the
+constant speed U) is the surge actuator's control. The linear hydrodynamic damping lives in the MJCF (see
 :mod:`smass_mj.world`), so the complete yaw equation the ship obeys is the first-order
 Nomoto model (paper Eq. 5) written in the world frame (psi counter-clockwise, z up):
 
@@ -46,24 +50,25 @@ class ForceModel:
         lim = self.ship.rudder_limit
         self.command[ids] = np.clip(command, -lim, lim)
 
-    def __call__(self, qfrc_applied: np.ndarray) -> None:
-        """Advance the steering gear one physics step; write the yaw moments.
+    def __call__(self, plan: np.ndarray) -> None:
+        """Advance the steering gear over one decision; write each substep's yaw moments.
 
-        ``qfrc_applied`` is the ``(nsim, 3 * n_hulls)`` generalized force array; hull h's
-        yaw dof is column ``3 h + 2``.
+        ``plan`` is the ``(nsim, n_substeps, 3 * n_hulls)`` generalized force of each
+        physics substep (MuJoCo's ``qfrc_applied``); hull h's yaw dof is column ``3 h + 2``.
         """
-        steer(self.command, self.rudder, self.max_step, self.moment_per_rad, qfrc_applied)
+        steer(self.command, self.rudder, self.max_step, self.moment_per_rad, plan)
 
 
 @njit(cache=True)
 def steer(command: np.ndarray, rudder: np.ndarray, max_step: float, moment_per_rad: float,
-          qfrc_applied: np.ndarray) -> None:
-    """One physics step of every steering gear, in place: each executed rudder angle
-    (rad) moves toward its command by at most ``max_step`` (rad); hull h's yaw moment
-    ``moment_per_rad * rudder`` goes to ``qfrc_applied[:, 3 h + 2]``."""
+          plan: np.ndarray) -> None:
+    """One decision of every steering gear, in place: in each physics substep k each
+    executed rudder angle (rad) moves toward its command by at most ``max_step`` (rad),
+    and hull h's yaw moment ``moment_per_rad * rudder`` goes to ``plan[:, k, 3 h + 2]``."""
     nsim, hulls = rudder.shape
     for i in range(nsim):
-        for h in range(hulls):
-            move = min(max(command[i, h] - rudder[i, h], -max_step), max_step)
-            rudder[i, h] += move
-            qfrc_applied[i, 3 * h + 2] = rudder[i, h] * moment_per_rad
+        for k in range(plan.shape[1]):
+            for h in range(hulls):
+                move = min(max(command[i, h] - rudder[i, h], -max_step), max_step)
+                rudder[i, h] += move
+                plan[i, k, 3 * h + 2] = rudder[i, h] * moment_per_rad

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+import mujoco
 import numpy as np
 from numba import njit
 
@@ -41,6 +42,7 @@ from smass_mj.world import (
     WALL_HALF_THICKNESS,
     Slots,
     build_world,
+    refit_static_tree,
 )
 
 # The paper's action space (Section 4.1): rudder angles in degrees, port negative.
@@ -200,7 +202,9 @@ class Engine:
         self.reward_terms: dict[str, np.ndarray] = {
             name: self.terms[:, k] for k, name in enumerate(rewards.TERMS)}
         # scratch of one step
-        self._contacts = np.zeros(n, dtype=np.int64)  # contacts summed over the substeps
+        # generalized forces of each substep of a decision (the force model's plan)
+        self._plan = np.zeros((n, o.n_substeps, self.model.nv))
+        self._contacts = np.zeros((n, o.n_substeps), dtype=np.int32)  # after each substep
         self._position_before = np.zeros((n, 2))
         self._rudder_before = np.zeros(n)
         self._reached = np.zeros(n, dtype=bool)  # reached the current target this step
@@ -296,23 +300,19 @@ class Engine:
         for j, t in enumerate(sc.targets):
             self.target_xyr[i, j] = (t.x, t.y, t.radius)
 
-        m = self.model
-
         def place(geom: int, x: float, y: float, size: tuple[float, ...],
                   half: tuple[float, float, float], yaw: float = 0.0) -> None:
-            """Put a slot's static body at (x, y) with geom ``size`` and AABB half-sizes."""
-            body = m.geom_bodyid[geom]
-            b.body_pos[i, body] = (x, y, half[2])
-            b.body_quat[i, body] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+            """Put a slot's geom at (x, y) with ``size`` and AABB half-sizes ``half``."""
+            b.geom_pos[i, geom] = (x, y, half[2])
+            b.geom_quat[i, geom] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
             b.geom_size[i, geom] = size
             # bounding sphere: a cylinder's is sqrt(r^2 + h^2), a box's its half-diagonal
             b.geom_rbound[i, geom] = math.hypot(size[0], size[1]) if size[2] == 0.0 else \
                 math.hypot(*half)
             b.geom_aabb[i, geom] = (0.0, 0.0, 0.0, *half)
-            b.bvh_aabb[i, m.body_bvhadr[body]] = (0.0, 0.0, 0.0, *half)
 
         def park(geom: int) -> None:
-            b.body_pos[i, m.geom_bodyid[geom]] = (0.0, 0.0, PARK_Z)
+            b.geom_pos[i, geom] = (0.0, 0.0, PARK_Z)
 
         hh = OBSTACLE_HALF_HEIGHT
         cyl, box = sc.cylinders, sc.boxes
@@ -332,13 +332,26 @@ class Engine:
         cx, cy, hw, hh2 = (a.xmin + a.xmax) / 2, (a.ymin + a.ymax) / 2, a.width / 2, a.height / 2
         walls = ((cx, a.ymin - t, (hw + 2 * t, t, wh)), (cx, a.ymax + t, (hw + 2 * t, t, wh)),
                  (a.xmin - t, cy, (t, hh2 + 2 * t, wh)), (a.xmax + t, cy, (t, hh2 + 2 * t, wh)))
-        for g, (x, y, size) in zip(ix.wall_geoms, walls, strict=True):
+        for g, (x, y, size) in zip(ix.wall_visual_geoms, walls, strict=True):
             place(g, x, y, size, size)
+        # the walls MuJoCo sees: planes on the arena's edges (planes are infinite for
+        # contacts and bounded by their size for rays), each in a frame whose x runs
+        # along the edge, y up and z (the plane's normal) into the arena
+        edges = ((cx, a.ymin, hw, 0.0, 1.0), (cx, a.ymax, hw, 0.0, -1.0),
+                 (a.xmin, cy, hh2, 1.0, 0.0), (a.xmax, cy, hh2, -1.0, 0.0))
+        for g, (x, y, half, nx, ny) in zip(ix.wall_geoms, edges, strict=True):
+            frame = np.array([[-ny, 0.0, nx], [nx, 0.0, ny], [0.0, 1.0, 0.0]])
+            mujoco.mju_mat2Quat(b.geom_quat[i, g], frame.ravel())
+            b.geom_pos[i, g] = (x, y, wh)
+            b.geom_size[i, g] = (half + 2 * t, wh, 1.0)  # past the corners, as the boxes
         for k, g in enumerate(ix.marker_geoms):
             if k < len(sc.targets):
-                b.body_pos[i, m.geom_bodyid[g]] = (sc.targets[k].x, sc.targets[k].y, MARKER_HALF)
+                b.geom_pos[i, g] = (sc.targets[k].x, sc.targets[k].y, MARKER_HALF)
             else:
                 park(g)
+        tree = ix.tree
+        refit_static_tree(tree.adr, tree.child, tree.geom, b.geom_pos[i], b.geom_quat[i],
+                          b.geom_aabb[i], b.bvh_aabb[i])
 
     def reset(self, ids: np.ndarray | Sequence[int]) -> np.ndarray:
         """Start new episodes in envs ``ids``; returns their observations."""
@@ -449,14 +462,10 @@ class Engine:
         self.target_ships.command()
 
     def _physics(self) -> None:
-        """``n_substeps`` physics steps, the force model before each; counts contacts."""
-        qfrc = self.backend.qfrc_applied
-        contacts = self._contacts
-        contacts[:] = 0
-        for _ in range(self.n_substeps):
-            self.forces(qfrc)
-            self.backend.step()
-            np.add(contacts, self.backend.ncon(), out=contacts)
+        """``n_substeps`` physics steps in one backend call, with the forces the force
+        model plans for each; keeps the contact counts of each substep."""
+        self.forces(self._plan)
+        self._contacts = self.backend.advance(self._plan)
 
     def _advance(self) -> None:
         """Collision flags, clocks, target switching (with distance and bearing to the
@@ -668,7 +677,7 @@ def _advance(dt: float, contacts: np.ndarray, collision: np.ndarray, time: np.nd
     the step collided, and the next one (if any) becomes current; the decision's path
     length, rudder rate (rad/s) and activity (rad) and the minimum clearance."""
     for i in range(contacts.shape[0]):
-        hit = contacts[i] > 0
+        hit = contacts[i].sum() > 0
         collision[i] = hit
         time[i] += dt
         steps[i] += 1

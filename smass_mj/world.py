@@ -1,14 +1,15 @@
 """Build the MuJoCo world from the MJCF templates in ``assets/mjcf/``.
 
 One compiled model serves every scenario with the same *slot counts*: obstacles, arena
-walls and target markers are static bodies (children of the world without joints), one
-geom each at the body origin, whose pose and size are per-simulation model fields
-(``body_pos``, ``body_quat``, ``geom_size`` with its bounds ``geom_rbound``/``geom_aabb``
-and the body's one bounding-volume node ``bvh_aabb``), so a batch of simulations can hold
-different layouts without rebuilding. (Static bodies cost less than mocap bodies in
-MuJoCo's collision pipeline; geoms moved inside one static body would leave its
-bounding-volume tree stale, which silently hides them from rays and contacts.) Unused
-slots are parked far below the water, out of reach of rays and hulls.
+walls and target markers are geoms of the world body, whose pose and size are
+per-simulation model fields (``geom_pos``, ``geom_quat``, ``geom_size`` with its bounds
+``geom_rbound``/``geom_aabb``, and the world body's bounding-volume tree ``bvh_aabb``,
+refitted by :func:`refit_static_tree` after each layout change), so a batch of simulations
+can hold different layouts without rebuilding. Geoms of the world body cost MuJoCo nothing
+per body in its kinematics, inertia and velocity passes (one static body per slot made a
+physics step about 1.4x dearer); their tree must follow the moved geoms, since a stale
+tree silently hides geoms from rays and contacts. Unused slots are parked far below the
+water, out of reach of rays and hulls.
 
 Hydrodynamic damping is MJCF: per hull, two velocity actuators on the hull's centre site
 act along the body x (surge) and y (sway) axes, and the yaw hinge has joint damping.
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from smass_mj.params import SensorParams, ShipParams
 from smass_mj.paths import ASSETS_DIR
@@ -33,8 +35,9 @@ OBSTACLE_HALF_HEIGHT = 0.25  # obstacles stand 0.5 u out of the water
 WALL_HALF_THICKNESS = 0.05
 WALL_HALF_HEIGHT = 0.1
 MARKER_HALF = 0.12  # the paper's purple target boxes
+SIDES = ("south", "north", "west", "east")  # the arena walls, in WorldIndex order
 HULL_Z = 0.0  # hull origin on the waterline
-RAY_GROUPS = np.array([1, 0, 0, 1, 0, 0], dtype=np.uint8)  # obstacles/walls + hulls
+RAY_GROUPS = np.array([1, 0, 0, 1, 0, 0], dtype=np.uint8)  # obstacles; hulls and walls
 
 
 @dataclass(frozen=True)
@@ -53,10 +56,12 @@ class WorldIndex:
 
     slots: Slots
     hull_bodies: np.ndarray  # (H,) body ids
-    cylinder_geoms: np.ndarray  # (C,) geom ids; each geom's static body is geom_bodyid
+    cylinder_geoms: np.ndarray  # (C,) geom ids, geoms of the world body
     box_geoms: np.ndarray
-    wall_geoms: np.ndarray  # (4,) south, north, west, east
+    wall_geoms: np.ndarray  # (4,) planes on the arena's south, north, west, east edges
+    wall_visual_geoms: np.ndarray  # (4,) the boxes renders show for them
     marker_geoms: np.ndarray
+    tree: StaticTree  # the world body's bounding volumes over these geoms
 
     @property
     def n_hulls(self) -> int:
@@ -122,9 +127,61 @@ def _add_hull(spec: mujoco.MjSpec, prefix: str, ship: ShipParams, sensor: Sensor
 
 def _add_static(spec: mujoco.MjSpec, name: str, geom_type: mujoco.mjtGeom, size: list[float],
                 material: str, group: int, collide: bool) -> None:
-    body = spec.worldbody.add_body(name=name, pos=[0, 0, PARK_Z])
-    body.add_geom(name=name, type=geom_type, size=size, material=material, group=group,
-                  contype=0, conaffinity=1 if collide else 0)
+    spec.worldbody.add_geom(name=name, type=geom_type, size=size, pos=[0, 0, PARK_Z],
+                            material=material, group=group, contype=0,
+                            conaffinity=1 if collide else 0)
+
+
+@dataclass(frozen=True)
+class StaticTree:
+    """The world body's bounding-volume tree: nodes ``adr .. adr + len(geom) - 1`` of
+    ``bvh_aabb``; ``child`` holds each node's two children (node offsets, -1 for none),
+    ``geom`` each leaf's geom id (-1 for inner nodes). Children follow their parents."""
+
+    adr: int
+    child: np.ndarray  # (nodes, 2) int32
+    geom: np.ndarray  # (nodes,) int32
+
+
+def static_tree(model: mujoco.MjModel) -> StaticTree:
+    adr, num = int(model.body_bvhadr[0]), int(model.body_bvhnum[0])
+    child = (model.bvh_child[adr:adr + num] - np.where(
+        model.bvh_child[adr:adr + num] >= 0, adr, 0)).astype(np.int32)
+    geom = model.bvh_nodeid[adr:adr + num].astype(np.int32)
+    nodes = np.arange(num)[:, None]
+    assert np.all((child == -1) | (child > nodes)), "bounding-volume tree order"
+    return StaticTree(adr, child, geom)
+
+
+@njit(cache=True)
+def refit_static_tree(adr: int, child: np.ndarray, geom: np.ndarray, geom_pos: np.ndarray,
+                      geom_quat: np.ndarray, geom_aabb: np.ndarray,
+                      bvh_aabb: np.ndarray) -> None:
+    """Recompute one simulation's world-body tree, in place, from its geoms' poses:
+    a leaf is its geom's box (``geom_aabb``, rotated by ``geom_quat`` and moved to
+    ``geom_pos``) as an axis-aligned box; an inner node the box around its children.
+    ``bvh_aabb`` rows are (centre x, y, z, half-sizes x, y, z) in the world frame."""
+    mat = np.empty(9)
+    for k in range(len(geom) - 1, -1, -1):
+        node = bvh_aabb[adr + k]
+        g = geom[k]
+        if g >= 0:
+            w, x, y, z = geom_quat[g]
+            mat[0], mat[1], mat[2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+            mat[3], mat[4], mat[5] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+            mat[6], mat[7], mat[8] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+            for r in range(3):
+                c, h = geom_pos[g, r], 0.0
+                for j in range(3):
+                    c += mat[3 * r + j] * geom_aabb[g, j]
+                    h += abs(mat[3 * r + j]) * geom_aabb[g, 3 + j]
+                node[r], node[3 + r] = c, h
+        else:
+            a, b = bvh_aabb[adr + child[k, 0]], bvh_aabb[adr + child[k, 1]]
+            for r in range(3):
+                lo = min(a[r] - a[3 + r], b[r] - b[3 + r])
+                hi = max(a[r] + a[3 + r], b[r] + b[3 + r])
+                node[r], node[3 + r] = (lo + hi) / 2, (hi - lo) / 2
 
 
 def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
@@ -142,12 +199,13 @@ def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
         _add_static(spec, f"cyl{i}", cyl, [0.3, OBSTACLE_HALF_HEIGHT, 0], "obstacle", 0, True)
     for i in range(slots.boxes):
         _add_static(spec, f"box{i}", box, [0.3, 0.3, OBSTACLE_HALF_HEIGHT], "box", 0, True)
-    for side in ("south", "north", "west", "east"):
-        _add_static(spec, f"wall_{side}", box, [1, WALL_HALF_THICKNESS, WALL_HALF_HEIGHT],
-                   "wall", 0, True)
+    for side in SIDES:  # a wall: a plane facing into the arena, seen as a thin box
+        _add_static(spec, f"wall_{side}", mujoco.mjtGeom.mjGEOM_PLANE,
+                    [1, WALL_HALF_HEIGHT, 1], "wall", 3, True)
+        _add_static(spec, f"wall_{side}_visual", box,
+                    [1, WALL_HALF_THICKNESS, WALL_HALF_HEIGHT], "wall", 2, False)
     for i in range(slots.targets):
         _add_static(spec, f"target{i}", box, [MARKER_HALF] * 3, "target", 2, False)
-    spec.compiler.fusestatic = False  # every slot keeps its own static body
     model = spec.compile()
 
     def ids(kind: mujoco.mjtObj, names: list[str]) -> np.ndarray:
@@ -159,9 +217,17 @@ def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
         hull_bodies=ids(body, ["own_hull"] + [f"ts{k}_hull" for k in range(slots.target_ships)]),
         cylinder_geoms=ids(geom, [f"cyl{i}" for i in range(slots.cylinders)]),
         box_geoms=ids(geom, [f"box{i}" for i in range(slots.boxes)]),
-        wall_geoms=ids(geom, [f"wall_{s}" for s in ("south", "north", "west", "east")]),
+        wall_geoms=ids(geom, [f"wall_{s}" for s in SIDES]),
+        wall_visual_geoms=ids(geom, [f"wall_{s}_visual" for s in SIDES]),
         marker_geoms=ids(geom, [f"target{i}" for i in range(slots.targets)]),
+        tree=static_tree(model),
     )
+    # the slots move and turn per simulation: MuJoCo must compose each slot geom's pose
+    # from its own geom_pos/geom_quat (the compiler marked the unrotated ones as sharing
+    # the world's rotation, which would ignore a box's yaw)
+    for g in (*index.cylinder_geoms, *index.box_geoms, *index.wall_geoms,
+              *index.wall_visual_geoms, *index.marker_geoms):
+        model.geom_sameframe[g] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
     # qpos/qvel/qfrc layout: hull h owns dofs 3h .. 3h+2 (x, y, yaw), checked here.
     assert model.nq == model.nv == 3 * index.n_hulls
     assert model.nu == 2 * index.n_hulls

@@ -50,12 +50,12 @@ def test_frames_show_obstacles_and_hull_and_change(gl_ok: None) -> None:
         assert with_obstacles.std() > 10  # not a blank image
         # park the cylinders: the pixels that change are the obstacles'
         model, data = e.backend.model_data(0)
-        bodies = model.geom_bodyid[e.index.cylinder_geoms]
-        saved = model.body_pos.copy()
-        model.body_pos[bodies, 2] = PARK_Z
+        cylinders = e.index.cylinder_geoms
+        saved = model.geom_pos.copy()
+        model.geom_pos[cylinders, 2] = PARK_Z
         mujoco.mj_kinematics(model, data)
         without = top.frame()
-        model.body_pos[:] = saved
+        model.geom_pos[:] = saved
         mujoco.mj_kinematics(model, data)
         changed = np.abs(with_obstacles.astype(int) - without.astype(int)).sum(axis=2) > 30
         assert changed.sum() > 6 * 20  # six cylinders of several pixels each

@@ -103,6 +103,24 @@ def test_collision_is_detected_from_contacts(backend):
     assert 2.5 - e.ship.length / 2 - 0.06 <= x_hit <= 2.5
 
 
+def test_batch_sims_collide_with_their_own_obstacles():
+    """Per-simulation layouts in contacts: each ship runs into the cylinder of its own
+    layout (ahead of it in one direction per sim), and only there."""
+    headings = (0.0, 90.0, 180.0, 270.0)
+    layouts = [scenario([Cylinder(3.0 * math.cos(math.radians(h)),
+                                  3.0 * math.sin(math.radians(h)), 0.5)], heading_deg=h)
+               for h in headings]
+    e = Engine(layouts, len(layouts), options=EngineOptions(start_jitter=(0, 0)), seed=0)
+    hit = np.full(len(layouts), -1)
+    for t in range(60):
+        _, _, terminated, _ = e.step(np.full(len(layouts), 2))
+        hit[(hit < 0) & terminated] = t
+        if np.all(hit >= 0):
+            break
+    assert np.all(e.collision) and np.all(hit == hit[0])  # same distance in every sim
+    assert np.all(np.hypot(*e.position.T) <= 2.5)
+
+
 def test_walls_are_obstacles():
     e = Engine(scenario([], heading_deg=0.0), 1, options=EngineOptions(start_jitter=(0, 0)),
                seed=0)

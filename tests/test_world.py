@@ -33,10 +33,16 @@ def test_world_builds_for_every_builtin(name):
         assert data.geom_xpos[geom, :2] == pytest.approx((obstacle.x, obstacle.y))
     for geom in ix.cylinder_geoms[len(sc.cylinders):]:
         assert data.geom_xpos[geom, 2] < -10  # unused slots wait below the water
-    a = sc.arena
+    a = sc.arena  # the walls: planes on the arena's edges facing in, shown as boxes outside
     walls = data.geom_xpos[ix.wall_geoms, :2]
-    assert walls[:, 1].min() < a.ymin and walls[:, 1].max() > a.ymax
-    assert walls[:, 0].min() < a.xmin and walls[:, 0].max() > a.xmax
+    normals = data.geom_xmat[ix.wall_geoms].reshape(4, 3, 3)[:, :, 2]
+    assert walls[:, 1].tolist() == pytest.approx([a.ymin, a.ymax] + [(a.ymin + a.ymax) / 2] * 2)
+    assert walls[:, 0].tolist() == pytest.approx([(a.xmin + a.xmax) / 2] * 2 + [a.xmin, a.xmax])
+    np.testing.assert_allclose(normals, [[0, 1, 0], [0, -1, 0], [1, 0, 0], [-1, 0, 0]],
+                               atol=1e-12)
+    boxes = data.geom_xpos[ix.wall_visual_geoms, :2]
+    assert boxes[:, 1].min() < a.ymin and boxes[:, 1].max() > a.ymax
+    assert boxes[:, 0].min() < a.xmin and boxes[:, 0].max() > a.xmax
     assert np.all(np.isfinite(e.observe()))
 
 
@@ -63,3 +69,28 @@ def test_scenarios_cli_missing_file_and_unknown_name(capsys):
     assert main(["scenarios", "show", "no-such-scenario"]) == 2
     err = capsys.readouterr().err
     assert "no such file" in err and "unknown scenario" in err
+
+
+def test_static_tree_bounds_every_slot_geom_after_layout_changes():
+    """The world body's bounding volumes follow each simulation's layout: every leaf holds
+    its geom's box where MuJoCo's kinematics put it, every node its children's boxes
+    (a stale tree hides geoms from rays and contacts)."""
+    e = Engine(["random", "random-walls", "env1"], 6, seed=5)
+    e.reset(np.arange(6))  # fresh random layouts over the first ones
+    tree = e.index.tree
+    for i in range(6):
+        model, data = e.backend.model_data(i)
+        mujoco.mj_kinematics(model, data)
+        nodes = model.bvh_aabb[tree.adr:tree.adr + len(tree.geom)]
+        lo, hi = nodes[:, :3] - nodes[:, 3:], nodes[:, :3] + nodes[:, 3:]
+        tol = 1e-9 + 1e-12 * np.abs(nodes).max(axis=1)  # wall planes' boxes are ~1e10 u
+        for k, g in enumerate(tree.geom):
+            if g >= 0:
+                centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+                signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+                local = centre + signs * half
+                corners = data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
+                assert np.all(corners >= lo[k] - tol[k]) and np.all(corners <= hi[k] + tol[k])
+            else:
+                for c in tree.child[k]:
+                    assert np.all(lo[c] >= lo[k] - tol[k]) and np.all(hi[c] <= hi[k] + tol[k])

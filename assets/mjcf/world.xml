@@ -1,8 +1,9 @@
 <!-- The smass-mj world template: options, visual settings, assets, water, lights, the
      top-down camera. smass_mj/world.py adds the ships (ship.xml), obstacles, arena walls
-     and target markers for each scenario. Geom groups: 0 obstacles and walls (collide,
-     seen by the rangefinder), 2 visual only (water, markers, hull meshes), 3 hull
-     collision capsules (collide, seen by the rangefinder, hidden in renders). -->
+     and target markers for each scenario. Geom groups: 0 obstacles (collide, seen by the
+     rangefinder), 2 visual only (water, markers, hull meshes, wall boxes), 3 hull
+     collision capsules and wall planes (collide, seen by the rangefinder, hidden in
+     renders). -->
 <mujoco model="smass-world">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.1" integrator="implicitfast" gravity="0 0 -9.81">
