@@ -82,7 +82,8 @@ class BatchBackend:
         mujoco.mj_getState(model, mujoco.MjData(model), self._initial_state, integration)
         assert self._initial_state.shape == (b.nstate,)
         self._ray_direct = hasattr(b, "_b") and hasattr(b, "_check")
-        self._ncon: dict[str, np.ndarray] = {}  # rollout's record of contacts per substep
+        self._rollout_direct = self._ray_direct
+        self._ncon = np.zeros((0, 0), dtype=np.int32)  # contacts after each substep
         self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # made by the first cast
         self._ray_dist = np.zeros((0, 0))
         self._ray_geom = np.zeros((0, 0), dtype=np.int32)
@@ -90,12 +91,25 @@ class BatchBackend:
     def advance(self, plan: np.ndarray) -> np.ndarray:
         """Run ``plan.shape[1]`` physics substeps in every simulation, substep k with
         ``qfrc_applied = plan[:, k]``, in one call; returns the contact counts after each
-        substep, ``(nsim, n_substeps)`` (a buffer the next call overwrites)."""
-        ncon = self._ncon.get("ncon")
-        if ncon is None or ncon.shape != plan.shape[:2]:
-            self._ncon = {"ncon": np.zeros(plan.shape[:2], dtype=np.int32)}
-        self.batch.rollout(plan.shape[1], plan, QFRC_APPLIED, ("ncon",), out=self._ncon)
-        return self._ncon["ncon"]
+        substep, ``(nsim, n_substeps)`` (a buffer the next call overwrites).
+
+        As with the rays, the call goes straight to the batch's C entry point when the
+        plan has the checked layout (``Batch.rollout`` rebuilds its record list and
+        checks its arguments on every call)."""
+        nstep = plan.shape[1]
+        if self._ncon.shape != plan.shape[:2]:
+            self._ncon = np.zeros(plan.shape[:2], dtype=np.int32)
+        if self._rollout_direct and plan.flags.c_contiguous and plan.dtype == np.float64:
+            try:
+                nfail = self.batch._b.rollout(None, nstep, plan, QFRC_APPLIED,
+                                              [("ncon", 0, self._ncon)])
+            except TypeError:  # another MuJoCo's private signature: use the public call
+                self._rollout_direct = False
+            else:
+                self.batch._check(None, nfail)
+                return self._ncon
+        self.batch.rollout(nstep, plan, QFRC_APPLIED, ("ncon",), out={"ncon": self._ncon})
+        return self._ncon
 
     def reset(self, ids: np.ndarray) -> None:
         """Reset simulations ``ids`` to the model's defaults: each simulation of a batch is

@@ -178,3 +178,34 @@ def test_batch_reset_writes_the_default_state_rows():
     np.testing.assert_array_equal(ours, backend.batch.state)
     np.testing.assert_array_equal(ours[[0, 2, 3, 5]], before[[0, 2, 3, 5]])
     assert not np.array_equal(ours[1], before[1])
+
+
+def test_direct_rollout_equals_batch_rollout():
+    """The engine's physics call (straight to the batch's C entry point) leaves the same
+    states and contact counts as the public ``Batch.rollout`` with the same plan, and
+    the planned forces are applied substep by substep: the same states as ``Batch.step``
+    with ``qfrc_applied`` set before each substep."""
+    from smass_mj.bench import _actions
+
+    envs = [make_vec(["env1", "random"], 4, seed=1) for _ in range(3)]
+    for v in envs:
+        v.reset(seed=1)
+    plan = None
+    for a in _actions(4, 40, seed=2):
+        for v in envs:
+            v.engine._command(a)
+            v.engine.forces(v.engine._plan)
+        plan = envs[0].engine._plan
+        assert all(np.array_equal(plan, v.engine._plan) for v in envs)
+        direct = envs[0].engine.backend.advance(plan).copy()
+        public = envs[1].engine.backend
+        public._rollout_direct = False
+        np.testing.assert_array_equal(direct, public.advance(plan))
+        stepped = envs[2].engine.backend
+        for k in range(plan.shape[1]):
+            stepped.qfrc_applied[:] = plan[:, k]
+            stepped.batch.step()
+    assert np.any(plan != 0)
+    states = [v.engine.backend.batch.state for v in envs]
+    np.testing.assert_array_equal(states[0], states[1])
+    np.testing.assert_array_equal(states[0], states[2])
