@@ -12,7 +12,6 @@ reward code is one implementation whatever the batch size.
 
 from __future__ import annotations
 
-import copy
 import os
 from typing import Protocol
 
@@ -24,9 +23,6 @@ from smass_mj.world import RAY_GROUPS
 
 QFRC_APPLIED = int(mujoco.mjtState.mjSTATE_QFRC_APPLIED)
 PARALLEL_FROM = 32  # simulations from which a batch steps on every CPU
-FEW = 8  # subsets up to this size cast their rays one simulation at a time
-# the per-simulation model fields (Batch.expand) that hold each simulation's layout
-EXPANDED = ("geom_pos", "geom_quat", "bvh_aabb", "geom_size", "geom_rbound", "geom_aabb")
 
 
 class Backend(Protocol):
@@ -69,14 +65,12 @@ class BatchBackend:
         self.qvel = b.bind("qvel")
         self.qfrc_applied = b.bind("qfrc_applied")
         self.ctrl = b.bind("ctrl")
-        self.geom_pos = b.expand("geom_pos")  # the EXPANDED fields
+        self.geom_pos = b.expand("geom_pos")  # each simulation's layout
         self.geom_quat = b.expand("geom_quat")
         self.bvh_aabb = b.expand("bvh_aabb")
         self.geom_size = b.expand("geom_size")
         self.geom_rbound = b.expand("geom_rbound")
         self.geom_aabb = b.expand("geom_aabb")
-        self._scratch_model = copy.copy(model)  # for _ray_each: one simulation's fields
-        self._scratch_data = mujoco.MjData(self._scratch_model)
         integration = mujoco.mjtState.mjSTATE_INTEGRATION
         self._initial_state = np.empty(mujoco.mj_stateSize(model, integration))
         mujoco.mj_getState(model, mujoco.MjData(model), self._initial_state, integration)
@@ -84,8 +78,8 @@ class BatchBackend:
         self._ray_direct = hasattr(b, "_b") and hasattr(b, "_check")
         self._rollout_direct = self._ray_direct
         self._ncon = np.zeros((0, 0), dtype=np.int32)  # contacts after each substep
-        self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # made by the first cast
-        self._ray_dist = np.zeros((0, 0))
+        self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # all-ship cast buffers,
+        self._ray_dist = np.zeros((0, 0))  # made by the first cast
         self._ray_geom = np.zeros((0, 0), dtype=np.int32)
 
     def advance(self, plan: np.ndarray) -> np.ndarray:
@@ -125,53 +119,34 @@ class BatchBackend:
         """Distances along each ray of simulations ``ids`` (all if None), (n, nray); -1
         for a miss (``cutoff`` is the engine's to apply).
 
-        For all simulations the cast goes straight to the batch's C entry point with
-        buffers made once (``Batch.ray`` validates, broadcasts and allocates its
-        arguments on every call; the engine's buffers already have the checked shapes and
-        types). The result is a view the next call overwrites. A few
-        simulations (the resets of a step) are cast one by one in this thread, on a
-        scratch copy of the model holding that simulation's per-simulation fields and
-        of its positions (``mj_kinematics`` + ``mj_multiRay``, as ``Batch.ray`` does per
-        simulation): a batch call for them would wake its thread pool for little work.
-        Larger subsets, and any MuJoCo whose entry point differs, take ``Batch.ray``.
+        The cast goes straight to the batch's C entry point (``Batch.ray`` validates,
+        broadcasts and allocates its arguments on every call, which costs as much as the
+        cast of a few ships; the engine's arrays already have the checked shapes and
+        types), with buffers made once for all simulations: that result is a view the
+        next call overwrites. Any MuJoCo whose entry point differs takes ``Batch.ray``.
         """
-        if ids is not None and len(ids) <= FEW:
-            return self._ray_each(pnt, vec, exclude, cutoff, ids)
-        if (ids is None and self._ray_direct and pnt.shape == vec.shape
-                and pnt.shape[0] == self.nsim and pnt.flags.c_contiguous
+        if (self._ray_direct and pnt.shape == vec.shape and pnt.flags.c_contiguous
                 and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64):
             shape = pnt.shape[:2]
-            if self._ray_dist.shape != shape or self._ray_exclude[0, 0] != exclude:
-                self._ray_exclude = np.full(shape, exclude, dtype=np.int32)
-                self._ray_dist = np.zeros(shape)
-                self._ray_geom = np.zeros(shape, dtype=np.int32)
+            if ids is None:
+                if self._ray_dist.shape != shape or self._ray_exclude[0, 0] != exclude:
+                    self._ray_exclude = np.full(shape, exclude, dtype=np.int32)
+                    self._ray_dist = np.zeros(shape)
+                    self._ray_geom = np.zeros(shape, dtype=np.int32)
+                sel, excl, dist, geom = None, self._ray_exclude, self._ray_dist, self._ray_geom
+            else:  # the engine's ids: sorted, unique, in range
+                sel = np.asarray(ids, dtype=np.int32)
+                excl = np.full(shape, exclude, dtype=np.int32)
+                dist, geom = np.zeros(shape), np.zeros(shape, dtype=np.int32)
             try:
-                nfail = self.batch._b.ray(None, pnt, vec, RAY_GROUPS, True, self._ray_exclude,
-                                          self._ray_dist, self._ray_geom, None)
+                nfail = self.batch._b.ray(sel, pnt, vec, RAY_GROUPS, True, excl, dist, geom,
+                                          None)
             except TypeError:  # another MuJoCo's private signature: use the public call
                 self._ray_direct = False
             else:
-                self.batch._check(None, nfail)
-                return self._ray_dist
+                self.batch._check(sel, nfail)
+                return dist
         return self.batch.ray(pnt, vec, RAY_GROUPS, True, exclude, ids=ids)[0]
-
-    def _ray_each(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
-                  ids: np.ndarray) -> np.ndarray:
-        """Rays of simulations ``ids`` one at a time (see :meth:`ray`), each ship's from
-        ``pnt[k, 0]``; -1 for a miss (``cutoff`` only spares testing geoms beyond it)."""
-        m, d = self._scratch_model, self._scratch_data
-        nray = vec.shape[1]
-        dist = np.empty((len(ids), nray))
-        geomid = np.empty(nray, dtype=np.int32)
-        for k, i in enumerate(ids):
-            for name in EXPANDED:  # (bvh_aabb's expanded rows are the bodies', first)
-                values = getattr(self, name)[i]
-                getattr(m, name)[:len(values)] = values
-            d.qpos[:] = self.qpos[i]
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_multiRay(m, d, pnt[k, 0], vec[k].ravel(), RAY_GROUPS, 1, exclude, geomid,
-                               dist[k], None, nray, cutoff)
-        return dist
 
     def model_data(self, sim: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = self.batch.get_model(sim)

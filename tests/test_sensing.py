@@ -169,22 +169,18 @@ def test_direct_batch_cast_equals_batch_ray():
 
 
 def test_casts_of_a_few_simulations_equal_batch_ray():
-    """A reset's few simulations are cast one by one on a scratch model; the ranges
-    equal ``Batch.ray``'s for the same beams, in a batch of different layouts."""
-    from smass_mj.backends import FEW
+    """A reset's few simulations are cast alone (straight to the C entry point with their
+    ids); the distances equal ``Batch.ray``'s for the same beams, in a batch of
+    different layouts."""
     from smass_mj.world import RAY_GROUPS
 
     e = Engine(["env1", "env2", "random"], 6, seed=3)
     for k in range(5):
         e.step(np.full(6, k % 5))
     ids = np.array([1, 2, 5])
-    assert len(ids) <= FEW
     pnt, vec = e._ray_pnt[ids].copy(), e._ray_vec[ids].copy()
     few = e.backend.ray(pnt, vec, e.index.own_body, R, ids)
+    assert e.backend._ray_direct
     public, _ = e.backend.batch.ray(pnt, vec, RAY_GROUPS, True, e.index.own_body, ids=ids)
-
-    def ranges(d: np.ndarray) -> np.ndarray:  # as the engine reads them
-        return np.where((d < 0) | (d > R), R, d)
-
-    np.testing.assert_array_equal(ranges(few), ranges(public))
-    assert (ranges(few) < R).any() and (ranges(few) == R).any()
+    np.testing.assert_array_equal(few, public)
+    assert (few < R).any() and (few > R).any()
