@@ -34,16 +34,7 @@ from smass_mj.errors import ScenarioError
 from smass_mj.scenarios import Scenario, ScenarioSource, load
 from smass_mj.scenarios.generator import LayoutGenerator
 from smass_mj.traffic import TargetShipModel
-from smass_mj.world import (
-    MARKER_HALF,
-    OBSTACLE_HALF_HEIGHT,
-    PARK_Z,
-    WALL_HALF_HEIGHT,
-    WALL_HALF_THICKNESS,
-    Slots,
-    build_world,
-    refit_static_tree,
-)
+from smass_mj.world import Slots, WorldIndex, build_world, write_layout
 
 # The paper's action space (Section 4.1): rudder angles in degrees, port negative.
 DISCRETE_RUDDER_DEG = (-45.0, -25.0, 0.0, 25.0, 45.0)
@@ -105,6 +96,15 @@ class LayoutPool:
         if k not in self.layouts:
             self.layouts[k] = self.source.sample(np.random.SeedSequence([self.seed, k]))
         return self.layouts[k]
+
+
+@dataclass
+class _Scene:
+    """The scene world of an engine's renders, and the layout it holds."""
+
+    backend: SerialBackend
+    index: WorldIndex
+    layout: Scenario | None = None
 
 
 class Engine:
@@ -209,6 +209,7 @@ class Engine:
         self._rudder_before = np.zeros(n)
         self._reached = np.zeros(n, dtype=bool)  # reached the current target this step
         self._step_distance = np.zeros(n)  # distance to this step's target, before a switch
+        self._scene: _Scene | None = None  # made by the first scene() call
         self.observation_space, self.action_space = observations.spaces(self)
         self.reset(np.arange(n))
 
@@ -291,7 +292,6 @@ class Engine:
         return source
 
     def _write_layout(self, i: int, sc: Scenario) -> None:
-        b, ix = self.backend, self.index
         a = sc.arena
         self.arena[i] = (a.xmin, a.xmax, a.ymin, a.ymax)
         self.time_limit[i] = sc.time_limit
@@ -300,58 +300,7 @@ class Engine:
         for j, t in enumerate(sc.targets):
             self.target_xyr[i, j] = (t.x, t.y, t.radius)
 
-        def place(geom: int, x: float, y: float, size: tuple[float, ...],
-                  half: tuple[float, float, float], yaw: float = 0.0) -> None:
-            """Put a slot's geom at (x, y) with ``size`` and AABB half-sizes ``half``."""
-            b.geom_pos[i, geom] = (x, y, half[2])
-            b.geom_quat[i, geom] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-            b.geom_size[i, geom] = size
-            # bounding sphere: a cylinder's is sqrt(r^2 + h^2), a box's its half-diagonal
-            b.geom_rbound[i, geom] = math.hypot(size[0], size[1]) if size[2] == 0.0 else \
-                math.hypot(*half)
-            b.geom_aabb[i, geom] = (0.0, 0.0, 0.0, *half)
-
-        def park(geom: int) -> None:
-            b.geom_pos[i, geom] = (0.0, 0.0, PARK_Z)
-
-        hh = OBSTACLE_HALF_HEIGHT
-        cyl, box = sc.cylinders, sc.boxes
-        for k, g in enumerate(ix.cylinder_geoms):
-            if k < len(cyl):
-                r = cyl[k].radius
-                place(g, cyl[k].x, cyl[k].y, (r, hh, 0.0), (r, r, hh))
-            else:
-                park(g)
-        for k, g in enumerate(ix.box_geoms):
-            if k < len(box):
-                half = (box[k].hx, box[k].hy, hh)
-                place(g, box[k].x, box[k].y, half, half, box[k].yaw)
-            else:
-                park(g)
-        t, wh = WALL_HALF_THICKNESS, WALL_HALF_HEIGHT
-        cx, cy, hw, hh2 = (a.xmin + a.xmax) / 2, (a.ymin + a.ymax) / 2, a.width / 2, a.height / 2
-        walls = ((cx, a.ymin - t, (hw + 2 * t, t, wh)), (cx, a.ymax + t, (hw + 2 * t, t, wh)),
-                 (a.xmin - t, cy, (t, hh2 + 2 * t, wh)), (a.xmax + t, cy, (t, hh2 + 2 * t, wh)))
-        for g, (x, y, size) in zip(ix.wall_visual_geoms, walls, strict=True):
-            place(g, x, y, size, size)
-        # the walls MuJoCo sees: planes on the arena's edges (planes are infinite for
-        # contacts and bounded by their size for rays), each in a frame whose x runs
-        # along the edge, y up and z (the plane's normal) into the arena
-        edges = ((cx, a.ymin, hw, 0.0, 1.0), (cx, a.ymax, hw, 0.0, -1.0),
-                 (a.xmin, cy, hh2, 1.0, 0.0), (a.xmax, cy, hh2, -1.0, 0.0))
-        for g, (x, y, half, nx, ny) in zip(ix.wall_geoms, edges, strict=True):
-            frame = np.array([[-ny, 0.0, nx], [nx, 0.0, ny], [0.0, 1.0, 0.0]])
-            mujoco.mju_mat2Quat(b.geom_quat[i, g], frame.ravel())
-            b.geom_pos[i, g] = (x, y, wh)
-            b.geom_size[i, g] = (half + 2 * t, wh, 1.0)  # past the corners, as the boxes
-        for k, g in enumerate(ix.marker_geoms):
-            if k < len(sc.targets):
-                b.geom_pos[i, g] = (sc.targets[k].x, sc.targets[k].y, MARKER_HALF)
-            else:
-                park(g)
-        tree = ix.tree
-        refit_static_tree(tree.adr, tree.child, tree.geom, b.geom_pos[i], b.geom_quat[i],
-                          b.geom_aabb[i], b.bvh_aabb[i])
+        write_layout(self.backend, i, self.index, sc)
 
     def reset(self, ids: np.ndarray | Sequence[int]) -> np.ndarray:
         """Start new episodes in envs ``ids``; returns their observations."""
@@ -492,6 +441,27 @@ class Engine:
     def observe(self, ids: np.ndarray | None = None) -> np.ndarray:
         """Observations of every env (or of envs ``ids``), (N, obs_dim) float32."""
         return observations.build(self, ids)
+
+    def scene(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """Env i as renders draw it: the scene world (the physics world plus water, hull
+        meshes, wall boxes, target markers, cameras and light; see
+        :func:`~smass_mj.world.build_world`) with env i's layout and state, its derived
+        quantities current. One model and data serve every env; each call overwrites
+        them."""
+        if self._scene is None:
+            model, index = build_world(self.slots, self.ship, self.sensor,
+                                       self.options.timestep, scene=True)
+            self._scene = _Scene(SerialBackend(model), index)
+        scene, sc = self._scene, self.scenarios[i]
+        if sc is not None and sc is not scene.layout:
+            write_layout(scene.backend, 0, scene.index, sc)
+            scene.layout = sc
+        model, data = scene.backend.model, scene.backend.data
+        data.time = self.time[i]
+        data.qpos[:] = self.backend.qpos[i]
+        data.qvel[:] = self.backend.qvel[i]
+        mujoco.mj_forward(model, data)
+        return model, data
 
     def info(self, i: int) -> dict[str, Any]:
         """The info dict of env i, in Python scalars (see docs/env.md)."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import mujoco
 import numpy as np
@@ -29,6 +30,9 @@ from numba import njit
 
 from smass_mj.params import SensorParams, ShipParams
 from smass_mj.paths import ASSETS_DIR
+
+if TYPE_CHECKING:
+    from smass_mj.scenarios import Scenario
 
 PARK_Z = -50.0  # where unused slots wait (u)
 OBSTACLE_HALF_HEIGHT = 0.25  # obstacles stand 0.5 u out of the water
@@ -59,8 +63,8 @@ class WorldIndex:
     cylinder_geoms: np.ndarray  # (C,) geom ids, geoms of the world body
     box_geoms: np.ndarray
     wall_geoms: np.ndarray  # (4,) planes on the arena's south, north, west, east edges
-    wall_visual_geoms: np.ndarray  # (4,) the boxes renders show for them
-    marker_geoms: np.ndarray
+    wall_visual_geoms: np.ndarray  # (4,) the boxes renders show for them (scene world only)
+    marker_geoms: np.ndarray  # (T,) the target boxes (scene world only)
     tree: StaticTree  # the world body's bounding volumes over these geoms
 
     @property
@@ -95,7 +99,7 @@ def hull_gains(ship: ShipParams, dt: float) -> HullGains:
 
 
 def _add_hull(spec: mujoco.MjSpec, prefix: str, ship: ShipParams, sensor: SensorParams,
-              gains: HullGains, material: str) -> None:
+              gains: HullGains, material: str, scene: bool) -> None:
     child = mujoco.MjSpec.from_file(str(ASSETS_DIR / "ship.xml"))
     frame = spec.worldbody.add_frame()
     body = frame.attach_body(child.body("hull"), prefix, "")
@@ -111,10 +115,13 @@ def _add_hull(spec: mujoco.MjSpec, prefix: str, ship: ShipParams, sensor: Sensor
     col.size = [radius, 0, 0]
     if prefix != "own_":  # target ships collide with the own hull, not with obstacles
         col.contype, col.conaffinity = 0, 1
-    vis = spec.geom(prefix + "visual")
-    vis.material = material
-    mesh = spec.mesh(prefix + "hull")
-    mesh.scale = [ship.length, ship.beam * 4.0, ship.length]
+    if scene:
+        spec.geom(prefix + "visual").material = material
+        spec.mesh(prefix + "hull").scale = [ship.length, ship.beam * 4.0, ship.length]
+    else:  # the physics world has no use for the hull mesh and the chase camera
+        spec.delete(spec.geom(prefix + "visual"))
+        spec.delete(spec.mesh(prefix + "hull"))
+        spec.delete(spec.camera(prefix + "chase"))
     spec.site(prefix + "sensor").pos = [0, 0, sensor.height]
     spec.joint(prefix + "yaw").damping = [gains.yaw_damping, 0.0, 0.0]
     for axis, gear, kv in (("surge", [1, 0, 0, 0, 0, 0], gains.surge_damping),
@@ -184,16 +191,26 @@ def refit_static_tree(adr: int, child: np.ndarray, geom: np.ndarray, geom_pos: n
                 node[r], node[3 + r] = (lo + hi) / 2, (hi - lo) / 2
 
 
-def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
-                timestep: float) -> tuple[mujoco.MjModel, WorldIndex]:
-    """Compile the world for ``slots``; returns the model and its element index."""
+def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams, timestep: float,
+                scene: bool = False) -> tuple[mujoco.MjModel, WorldIndex]:
+    """Compile the world for ``slots``; returns the model and its element index.
+
+    The physics world (``scene=False``, what the engine steps) holds what moves, collides
+    or is seen by the rangefinder; the scene world (``scene=True``, what renders draw)
+    adds the water, the hull meshes, the walls' boxes, the target markers, the cameras and
+    the light, with the same joints, so a simulation's state carries over. Every geom
+    costs MuJoCo time in each physics step and each ray, seen or not.
+    """
     spec = mujoco.MjSpec.from_file(str(ASSETS_DIR / "world.xml"))
     spec.meshdir = str(ASSETS_DIR)
     spec.option.timestep = timestep
+    if not scene:
+        for element in (spec.geom("water"), spec.light("sun"), spec.camera("top")):
+            spec.delete(element)
     gains = hull_gains(ship, timestep)
-    _add_hull(spec, "own_", ship, sensor, gains, "hull")
+    _add_hull(spec, "own_", ship, sensor, gains, "hull", scene)
     for k in range(slots.target_ships):
-        _add_hull(spec, f"ts{k}_", ship, sensor, gains, "target_ship")
+        _add_hull(spec, f"ts{k}_", ship, sensor, gains, "target_ship", scene)
     cyl, box = mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX
     for i in range(slots.cylinders):
         _add_static(spec, f"cyl{i}", cyl, [0.3, OBSTACLE_HALF_HEIGHT, 0], "obstacle", 0, True)
@@ -202,9 +219,10 @@ def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
     for side in SIDES:  # a wall: a plane facing into the arena, seen as a thin box
         _add_static(spec, f"wall_{side}", mujoco.mjtGeom.mjGEOM_PLANE,
                     [1, WALL_HALF_HEIGHT, 1], "wall", 3, True)
-        _add_static(spec, f"wall_{side}_visual", box,
-                    [1, WALL_HALF_THICKNESS, WALL_HALF_HEIGHT], "wall", 2, False)
-    for i in range(slots.targets):
+        if scene:
+            _add_static(spec, f"wall_{side}_visual", box,
+                        [1, WALL_HALF_THICKNESS, WALL_HALF_HEIGHT], "wall", 2, False)
+    for i in range(slots.targets if scene else 0):
         _add_static(spec, f"target{i}", box, [MARKER_HALF] * 3, "target", 2, False)
     model = spec.compile()
 
@@ -218,8 +236,8 @@ def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
         cylinder_geoms=ids(geom, [f"cyl{i}" for i in range(slots.cylinders)]),
         box_geoms=ids(geom, [f"box{i}" for i in range(slots.boxes)]),
         wall_geoms=ids(geom, [f"wall_{s}" for s in SIDES]),
-        wall_visual_geoms=ids(geom, [f"wall_{s}_visual" for s in SIDES]),
-        marker_geoms=ids(geom, [f"target{i}" for i in range(slots.targets)]),
+        wall_visual_geoms=ids(geom, [f"wall_{s}_visual" for s in SIDES if scene]),
+        marker_geoms=ids(geom, [f"target{i}" for i in range(slots.targets if scene else 0)]),
         tree=static_tree(model),
     )
     # the slots move and turn per simulation: MuJoCo must compose each slot geom's pose
@@ -232,3 +250,73 @@ def build_world(slots: Slots, ship: ShipParams, sensor: SensorParams,
     assert model.nq == model.nv == 3 * index.n_hulls
     assert model.nu == 2 * index.n_hulls
     return model, index
+
+class LayoutFields(Protocol):
+    """Per-simulation model fields that hold a layout, ``(nsim, ...)`` each (a backend's,
+    or a model's own fields with a leading axis of one)."""
+
+    geom_pos: np.ndarray
+    geom_quat: np.ndarray
+    geom_size: np.ndarray
+    geom_rbound: np.ndarray
+    geom_aabb: np.ndarray
+    bvh_aabb: np.ndarray
+
+
+def write_layout(b: LayoutFields, i: int, ix: WorldIndex, sc: Scenario) -> None:
+    """Put scenario ``sc``'s obstacles, walls and target markers into simulation ``i``'s
+    slot geoms (unused slots parked below the water) and refit the world body's tree."""
+    a = sc.arena
+
+    def place(geom: int, x: float, y: float, size: tuple[float, ...],
+              half: tuple[float, float, float], yaw: float = 0.0) -> None:
+        """Put a slot's geom at (x, y) with ``size`` and AABB half-sizes ``half``."""
+        b.geom_pos[i, geom] = (x, y, half[2])
+        b.geom_quat[i, geom] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        b.geom_size[i, geom] = size
+        # bounding sphere: a cylinder's is sqrt(r^2 + h^2), a box's its half-diagonal
+        b.geom_rbound[i, geom] = math.hypot(size[0], size[1]) if size[2] == 0.0 else \
+            math.hypot(*half)
+        b.geom_aabb[i, geom] = (0.0, 0.0, 0.0, *half)
+
+    def park(geom: int) -> None:
+        b.geom_pos[i, geom] = (0.0, 0.0, PARK_Z)
+
+    hh = OBSTACLE_HALF_HEIGHT
+    cyl, box = sc.cylinders, sc.boxes
+    for k, g in enumerate(ix.cylinder_geoms):
+        if k < len(cyl):
+            r = cyl[k].radius
+            place(g, cyl[k].x, cyl[k].y, (r, hh, 0.0), (r, r, hh))
+        else:
+            park(g)
+    for k, g in enumerate(ix.box_geoms):
+        if k < len(box):
+            half = (box[k].hx, box[k].hy, hh)
+            place(g, box[k].x, box[k].y, half, half, box[k].yaw)
+        else:
+            park(g)
+    t, wh = WALL_HALF_THICKNESS, WALL_HALF_HEIGHT
+    cx, cy, hw, hh2 = (a.xmin + a.xmax) / 2, (a.ymin + a.ymax) / 2, a.width / 2, a.height / 2
+    walls = ((cx, a.ymin - t, (hw + 2 * t, t, wh)), (cx, a.ymax + t, (hw + 2 * t, t, wh)),
+             (a.xmin - t, cy, (t, hh2 + 2 * t, wh)), (a.xmax + t, cy, (t, hh2 + 2 * t, wh)))
+    for g, (x, y, size) in zip(ix.wall_visual_geoms, walls, strict=False):  # scene only
+        place(g, x, y, size, size)
+    # the walls MuJoCo sees: planes on the arena's edges (planes are infinite for
+    # contacts and bounded by their size for rays), each in a frame whose x runs
+    # along the edge, y up and z (the plane's normal) into the arena
+    edges = ((cx, a.ymin, hw, 0.0, 1.0), (cx, a.ymax, hw, 0.0, -1.0),
+             (a.xmin, cy, hh2, 1.0, 0.0), (a.xmax, cy, hh2, -1.0, 0.0))
+    for g, (x, y, half, nx, ny) in zip(ix.wall_geoms, edges, strict=True):
+        frame = np.array([[-ny, 0.0, nx], [nx, 0.0, ny], [0.0, 1.0, 0.0]])
+        mujoco.mju_mat2Quat(b.geom_quat[i, g], frame.ravel())
+        b.geom_pos[i, g] = (x, y, wh)
+        b.geom_size[i, g] = (half + 2 * t, wh, 1.0)  # past the corners, as the boxes
+    for k, g in enumerate(ix.marker_geoms):
+        if k < len(sc.targets):
+            b.geom_pos[i, g] = (sc.targets[k].x, sc.targets[k].y, MARKER_HALF)
+        else:
+            park(g)
+    tree = ix.tree
+    refit_static_tree(tree.adr, tree.child, tree.geom, b.geom_pos[i], b.geom_quat[i],
+                      b.geom_aabb[i], b.bvh_aabb[i])

@@ -49,8 +49,9 @@ def test_frames_show_obstacles_and_hull_and_change(gl_ok: None) -> None:
         assert with_obstacles.shape == (H * 2, W * 2, 3) and with_obstacles.dtype == np.uint8
         assert with_obstacles.std() > 10  # not a blank image
         # park the cylinders: the pixels that change are the obstacles'
-        model, data = e.backend.model_data(0)
-        cylinders = e.index.cylinder_geoms
+        model, data = e.scene(0)  # the world renders draw
+        cylinders = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"cyl{k}")
+                     for k in range(len(e.index.cylinder_geoms))]
         saved = model.geom_pos.copy()
         model.geom_pos[cylinders, 2] = PARK_Z
         mujoco.mj_kinematics(model, data)

@@ -21,9 +21,15 @@ def test_world_builds_for_every_builtin(name):
         assert ix.n_hulls == 1 + len(sc.target_ships)
     else:
         assert ix.n_hulls >= 1 + len(sc.target_ships)
-    assert m.nmesh == ix.n_hulls and m.nq == 3 * ix.n_hulls
+    assert m.nq == 3 * ix.n_hulls
+    # the physics world holds only what moves, collides or is seen by the rangefinder;
+    # the scene world adds the hull meshes, the water, the markers and the cameras
+    assert m.nmesh == 0 and m.ncam == 0 and m.nlight == 0
+    assert np.all(m.geom_contype + m.geom_conaffinity > 0)
+    scene = e.scene(0)[0]
+    assert scene.nmesh == ix.n_hulls and scene.nq == m.nq
     for cam in ("top", "own_chase"):
-        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam) >= 0
+        assert mujoco.mj_name2id(scene, mujoco.mjtObj.mjOBJ_CAMERA, cam) >= 0
     data = e.backend.model_data(0)[1]
     # every obstacle of the scenario stands where the file puts it
     for geom, obstacle in zip(ix.cylinder_geoms, sc.cylinders, strict=False):
@@ -40,7 +46,10 @@ def test_world_builds_for_every_builtin(name):
     assert walls[:, 0].tolist() == pytest.approx([(a.xmin + a.xmax) / 2] * 2 + [a.xmin, a.xmax])
     np.testing.assert_allclose(normals, [[0, 1, 0], [0, -1, 0], [1, 0, 0], [-1, 0, 0]],
                                atol=1e-12)
-    boxes = data.geom_xpos[ix.wall_visual_geoms, :2]
+    scene_model, scene_data = e.scene(0)
+    boxes = scene_data.geom_xpos[[mujoco.mj_name2id(scene_model, mujoco.mjtObj.mjOBJ_GEOM,
+                                                    f"wall_{side}_visual")
+                                  for side in ("south", "north", "west", "east")], :2]
     assert boxes[:, 1].min() < a.ymin and boxes[:, 1].max() > a.ymax
     assert boxes[:, 0].min() < a.xmin and boxes[:, 0].max() > a.xmax
     assert np.all(np.isfinite(e.observe()))

@@ -84,7 +84,7 @@ class SceneRenderer:
         self.camera = camera
         self.width, self.height = width, height
         self.overlay = overlay
-        model, _ = engine.backend.model_data(env_index)
+        model, _ = engine.scene(env_index)
         vis = model.vis.global_
         vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
         self._ctx = gl.create_context(width, height)
@@ -328,7 +328,7 @@ class SceneRenderer:
         """The current view as a new (height, width, 3) uint8 array."""
         if self._con is None:
             raise RuntimeError("frame() called after close()")
-        model, data = self.engine.backend.model_data(self.env_index)
+        model, data = self.engine.scene(self.env_index)
         self._place_camera()
         self._ctx.make_current()
         mujoco.mjv_updateScene(model, data, self._option, None, self._cam,

@@ -166,7 +166,7 @@ class Physics(control.Physics):
         Rendering is off-screen through ``mujoco.Renderer`` with the OpenGL backend
         ``MUJOCO_GL`` selected when mujoco was imported (``egl`` or ``osmesa`` headless).
         """
-        model, data = self.engine.backend.model_data(0)
+        model, data = self.engine.scene(0)
         vis = model.vis.global_
         if width > vis.offwidth or height > vis.offheight:
             raise ValueError(f"image {width}x{height} exceeds the off-screen buffer "
