@@ -62,7 +62,7 @@ def step_parts(k: int) -> dict[str, float]:
         e._command(action)
         t = tick("rudder command", t)
         e._physics()
-        t = tick("physics (force model + mj_step, x2)", t)
+        t = tick("physics (force plan + 2 mj_step)", t)
         e._sense()
         t = tick("rays", t)
         e._advance()
