@@ -55,10 +55,11 @@ class BatchBackend:
         self.nsim = nsim
         self.model = model
         if not nthread:  # threads pay off only for larger batches: the vector env's whole
-            # step on two threads against one (benchmarks/batch_threads.py, two runs) was
-            # 0.82-0.88x at 8 sims, 0.98-1.12x at 16, 1.05-1.17x at 32, 1.15-1.19x at 64
-            # and 128, 1.46-1.60x at 256
+            # step on two threads against one (benchmarks/batch_threads.py) was 0.82x at 8
+            # sims, 0.96x at 16, 1.17x at 32, 1.21x at 64, 1.20x at 128, 1.30x at 256
             nthread = len(os.sched_getaffinity(0)) if nsim >= PARALLEL_FROM else 1
+        # not persistent: each thread loads a simulation's state row into its one MjData,
+        # which stays in cache (one MjData per simulation cost every call more)
         self.batch = batch.Batch(model, nsim, nthread, persistent=False)
         b = self.batch
         self.qpos = b.bind("qpos")

@@ -2,8 +2,8 @@
 
 (a) raw: ``mujoco.batch`` stepping the same compiled world with the same physics substeps
     plus one 24-ray cast per ship, no Python work in between;
-(b) the vector env's full step (force model every substep, rays, observation, reward,
-    autoreset) at several batch sizes;
+(b) the vector env's full step (the force model's plan for every substep, the physics
+    call, rays, observation, reward, autoreset) at several batch sizes;
 (c) the single gymnasium env in a Python loop;
 (d) gymnasium's ``SyncVectorEnv`` over the single env at N = 16, what a user would
     otherwise do.

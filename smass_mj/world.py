@@ -6,9 +6,9 @@ per-simulation model fields (``geom_pos``, ``geom_quat``, ``geom_size`` with its
 ``geom_rbound``/``geom_aabb``, and the world body's bounding-volume tree ``bvh_aabb``,
 refitted by :func:`refit_static_tree` after each layout change), so a batch of simulations
 can hold different layouts without rebuilding. Geoms of the world body cost MuJoCo nothing
-per body in its kinematics, inertia and velocity passes (one static body per slot made a
-physics step about 1.4x dearer); their tree must follow the moved geoms, since a stale
-tree silently hides geoms from rays and contacts. Unused slots are parked far below the
+per body in its kinematics, inertia and velocity passes (one static body per slot did);
+their tree must follow the moved geoms, since a stale tree silently hides geoms from rays
+and contacts. Unused slots are parked far below the
 water, out of reach of rays and hulls.
 
 Hydrodynamic damping is MJCF: per hull, two velocity actuators on the hull's centre site
