@@ -126,8 +126,10 @@ class BatchBackend:
         types), with buffers made once for all simulations: that result is a view the
         next call overwrites. Any MuJoCo whose entry point differs takes ``Batch.ray``.
         """
+        sel = None if ids is None else np.asarray(ids, dtype=np.int32)
         if (self._ray_direct and pnt.shape == vec.shape and pnt.flags.c_contiguous
-                and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64):
+                and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64
+                and (sel is None or _sorted_ids(sel, self.nsim))):
             shape = pnt.shape[:2]
             if ids is None:
                 if self._ray_dist.shape != shape or self._ray_exclude[0, 0] != exclude:
@@ -135,8 +137,7 @@ class BatchBackend:
                     self._ray_dist = np.zeros(shape)
                     self._ray_geom = np.zeros(shape, dtype=np.int32)
                 sel, excl, dist, geom = None, self._ray_exclude, self._ray_dist, self._ray_geom
-            else:  # the engine's ids: sorted, unique, in range
-                sel = np.asarray(ids, dtype=np.int32)
+            else:
                 excl = np.full(shape, exclude, dtype=np.int32)
                 dist, geom = np.zeros(shape), np.zeros(shape, dtype=np.int32)
             try:
@@ -154,6 +155,13 @@ class BatchBackend:
         data = self.batch.get_data(sim)
         mujoco.mj_forward(model, data)
         return model, data
+
+
+def _sorted_ids(ids: np.ndarray, nsim: int) -> bool:
+    """Whether ``ids`` are sorted, unique simulation ids (what the C entry point takes
+    unchecked; anything else goes to ``Batch.ray``, which rejects it clearly)."""
+    return ids.ndim == 1 and (ids.size == 0 or (
+        0 <= ids[0] and ids[-1] < nsim and bool(np.all(ids[1:] > ids[:-1]))))
 
 
 class SerialBackend:

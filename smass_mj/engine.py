@@ -303,8 +303,12 @@ class Engine:
         write_layout(self.backend, i, self.index, sc)
 
     def reset(self, ids: np.ndarray | Sequence[int]) -> np.ndarray:
-        """Start new episodes in envs ``ids``; returns their observations."""
+        """Start new episodes in envs ``ids`` (sorted, unique); returns their observations."""
         ids = np.asarray(ids, dtype=np.int64)
+        if ids.ndim != 1 or (ids.size and (ids[0] < 0 or ids[-1] >= self.num_envs
+                                           or np.any(ids[1:] <= ids[:-1]))):
+            raise ValueError(f"env ids to reset must be sorted, unique and in "
+                             f"0..{self.num_envs - 1}, got {ids.tolist()}")
         if len(ids) == 0:
             return self.observe(ids)
         self.backend.reset(ids)

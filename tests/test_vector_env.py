@@ -209,3 +209,19 @@ def test_direct_rollout_equals_batch_rollout():
     states = [v.engine.backend.batch.state for v in envs]
     np.testing.assert_array_equal(states[0], states[1])
     np.testing.assert_array_equal(states[0], states[2])
+
+
+def test_engine_reset_rejects_bad_env_ids():
+    """Engine.reset takes sorted, unique, in-range env ids (the rays' C entry point reads
+    them unchecked); anything else is a clear ValueError, the state untouched."""
+    import pytest
+
+    from smass_mj.engine import Engine
+
+    e = Engine("env1", 4, seed=0)
+    before = e.backend.batch.state.copy()
+    for bad in ([2, 0], [1, 1], [4], [-1], [[0, 1]]):
+        with pytest.raises(ValueError, match="sorted, unique"):
+            e.reset(bad)
+    np.testing.assert_array_equal(before, e.backend.batch.state)
+    assert e.reset([]).shape == (0, e.observation_space.shape[0])
