@@ -78,7 +78,8 @@ class BatchBackend:
         assert self._initial_state.shape == (b.nstate,)
         self._ray_direct = hasattr(b, "_b") and hasattr(b, "_check")
         self._rollout_direct = self._ray_direct
-        self._ncon = np.zeros((0, 0), dtype=np.int32)  # contacts after each substep
+        self._ncon = np.zeros((0, 0), dtype=np.int32)  # contacts after each substep,
+        self._records: list[tuple[str, int, np.ndarray]] = []  # rollout's record of it
         self._ray_exclude = np.zeros((0, 0), dtype=np.int32)  # all-ship cast buffers,
         self._ray_dist = np.zeros((0, 0))  # made by the first cast
         self._ray_geom = np.zeros((0, 0), dtype=np.int32)
@@ -94,10 +95,10 @@ class BatchBackend:
         nstep = plan.shape[1]
         if self._ncon.shape != plan.shape[:2]:
             self._ncon = np.zeros(plan.shape[:2], dtype=np.int32)
+            self._records = [("ncon", 0, self._ncon)]
         if self._rollout_direct and plan.flags.c_contiguous and plan.dtype == np.float64:
             try:
-                nfail = self.batch._b.rollout(None, nstep, plan, QFRC_APPLIED,
-                                              [("ncon", 0, self._ncon)])
+                nfail = self.batch._b.rollout(None, nstep, plan, QFRC_APPLIED, self._records)
             except TypeError:  # another MuJoCo's private signature: use the public call
                 self._rollout_direct = False
             else:
@@ -117,8 +118,9 @@ class BatchBackend:
 
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
             ids: np.ndarray | None = None) -> np.ndarray:
-        """Distances along each ray of simulations ``ids`` (all if None), (n, nray); -1
-        for a miss (``cutoff`` is the engine's to apply).
+        """Distances along each ray of simulations ``ids`` (all if None; else sorted,
+        unique and in range, as :meth:`Engine.reset <smass_mj.engine.Engine.reset>`
+        checks), (n, nray); -1 for a miss (``cutoff`` is the engine's to apply).
 
         The cast goes straight to the batch's C entry point (``Batch.ray`` validates,
         broadcasts and allocates its arguments on every call, which costs as much as the
@@ -128,8 +130,7 @@ class BatchBackend:
         """
         sel = None if ids is None else np.asarray(ids, dtype=np.int32)
         if (self._ray_direct and pnt.shape == vec.shape and pnt.flags.c_contiguous
-                and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64
-                and (sel is None or _sorted_ids(sel, self.nsim))):
+                and vec.flags.c_contiguous and pnt.dtype == vec.dtype == np.float64):
             shape = pnt.shape[:2]
             if ids is None:
                 if self._ray_dist.shape != shape or self._ray_exclude[0, 0] != exclude:
@@ -155,13 +156,6 @@ class BatchBackend:
         data = self.batch.get_data(sim)
         mujoco.mj_forward(model, data)
         return model, data
-
-
-def _sorted_ids(ids: np.ndarray, nsim: int) -> bool:
-    """Whether ``ids`` are sorted, unique simulation ids (what the C entry point takes
-    unchecked; anything else goes to ``Batch.ray``, which rejects it clearly)."""
-    return ids.ndim == 1 and (ids.size == 0 or (
-        0 <= ids[0] and ids[-1] < nsim and bool(np.all(ids[1:] > ids[:-1]))))
 
 
 class SerialBackend:

@@ -9,9 +9,10 @@ in one call that sets ``qfrc_applied`` before each (``Batch.rollout``), which is
 because these forces depend only on the rudder, whose motion within a decision is fixed by
 the command; forces that depend on the state within a decision belong in the MJCF, where
 MuJoCo integrates them implicitly, like the damping below. The surge thrust set-point (the
-constant speed U) is the surge actuator's control. The linear hydrodynamic damping lives in the MJCF (see
-:mod:`smass_mj.world`), so the complete yaw equation the ship obeys is the first-order
-Nomoto model (paper Eq. 5) written in the world frame (psi counter-clockwise, z up):
+constant speed U) is the surge actuator's control. The linear hydrodynamic damping lives in
+the MJCF (see :mod:`smass_mj.world`), so the complete yaw equation the ship obeys is the
+first-order Nomoto model (paper Eq. 5) written in the world frame (psi counter-clockwise,
+z up):
 
     T r' + r = -K delta        (delta > 0 is starboard rudder: a clockwise turn)
 

@@ -335,7 +335,7 @@ class Engine:
                         self.target_index, self.rudder_rate, self.collision, self.success,
                         self.episode_return, self.path_length, self.rudder_activity, self.terms)
         # no mj_forward: the rays compute the kinematics they need, and the next physics
-        # step computes everything from the state written above (saves ~0.1 ms a reset)
+        # step computes everything from the state written above
         self._sense(ids)
         self.min_clearance[ids] = self.nearest[ids]
         self.select_targets(ids)

@@ -8,8 +8,7 @@ refitted by :func:`refit_static_tree` after each layout change), so a batch of s
 can hold different layouts without rebuilding. Geoms of the world body cost MuJoCo nothing
 per body in its kinematics, inertia and velocity passes (one static body per slot did);
 their tree must follow the moved geoms, since a stale tree silently hides geoms from rays
-and contacts. Unused slots are parked far below the
-water, out of reach of rays and hulls.
+and contacts. Unused slots are parked far below the water, out of reach of rays and hulls.
 
 Hydrodynamic damping is MJCF: per hull, two velocity actuators on the hull's centre site
 act along the body x (surge) and y (sway) axes, and the yaw hinge has joint damping.
