@@ -215,3 +215,30 @@ def test_a_physics_step_too_long_for_the_explicit_stage_is_refused():
     with pytest.raises(ValueError, match="timestep: 0.2 s is 10 full-scale s for the MMG hull "
                                          "kvlcc2, more than 0.5 of its fastest time constant"):
         Engine(sc, 1, options=EngineOptions(timestep=0.2), seed=0)
+
+
+def test_the_sea_refuses_mmg_hulls_with_a_one_line_error(tmp_path):
+    text = Path("scenarios/env3-kvlcc2.toml").read_text()
+    bad = tmp_path / "kvlcc2-current.toml"
+    bad.write_text(text + "\n[environment.current]\nspeed = 0.1\ndirection_deg = 90.0\n")
+    with pytest.raises(ScenarioError, match="Nomoto hulls only"):
+        load(bad)
+    rough = load("env3-current")  # a Nomoto scenario with a sea, given an MMG hull
+    with pytest.raises(ScenarioError, match="Nomoto hulls only"):
+        Engine(replace(rough, ship=load("env3-kvlcc2").ship), 1)
+
+
+def test_an_mmg_hull_takes_the_rudder_delay():
+    from smass_mj.sea.params import ActuatorParams
+
+    sc = load("env3-kvlcc2")
+    delayed = replace(sc, environment=replace(sc.environment,
+                                              actuators=ActuatorParams(rudder_delay=1.0)))
+    rudders = []
+    for scenario in (sc, delayed):
+        engine = Engine(scenario, 1, options=EngineOptions(start_jitter=(0.0, 0.0)), seed=0)
+        engine.reset(np.arange(1))
+        engine.step(np.array([4]))  # hard to starboard
+        rudders.append(float(engine.state.hulls.rudder[0, 0]))
+    assert rudders[0] > 0.0
+    assert rudders[1] == 0.0  # the command has not reached the steering gear yet

@@ -1,4 +1,4 @@
-"""``smass-mj bench``: environment throughput (a)-(d), side by side in one run."""
+"""``smass-mj bench``: environment throughput (a)-(e), side by side in one run."""
 
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ from smass_mj.cli.outputs import check_file
 
 MAX_SIZE = 4096  # simulations in one batch, as training's num_envs
 LABELS = {"raw": "(a) raw mujoco.batch + rays", "vector": "(b) vector env step",
-          "single": "(c) single env loop", "sync": "(d) SyncVectorEnv of single envs"}
+          "single": "(c) single env loop", "sync": "(d) SyncVectorEnv of single envs",
+          "vector-sea": "(e) vector env, current + wind + waves + noise"}
 
 
 def add_parser(sub: Any) -> None:

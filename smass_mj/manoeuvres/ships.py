@@ -75,7 +75,7 @@ def _full_scale(r: Any, where: str) -> tuple[float, float, str]:
 
 def _builtin(name: str) -> ManoeuvringShip:
     from smass_mj.scenarios import read_table
-    from smass_mj.scenarios.schema import Reader
+    from smass_mj.scenarios.reader import Reader
 
     table = read_table(FULL_SCALE_FILE)
     if name not in table:
@@ -91,7 +91,8 @@ def load_nomoto_file(path: Path, name: str | None = None) -> ManoeuvringShip:
     """A Nomoto ship from a data file: ``[ship]`` (a scenario's ship table, world units)
     and ``[full_scale]`` (length_m, speed_ms, source)."""
     from smass_mj.scenarios import read_table
-    from smass_mj.scenarios.schema import Reader, parse_ship
+    from smass_mj.scenarios.reader import Reader
+    from smass_mj.scenarios.schema import parse_ship
 
     data = read_table(path)
     r = Reader(str(path), data)

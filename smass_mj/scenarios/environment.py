@@ -20,15 +20,15 @@ from __future__ import annotations
 import functools
 import math
 import tomllib
-from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from smass_mj.errors import ScenarioError
+from smass_mj.params import ShipParams
 from smass_mj.paths import SCENARIOS_DIR
-from smass_mj.scenarios.schema import Reader
+from smass_mj.scenarios.reader import Reader
 from smass_mj.sea.params import (
     GUST_MODELS,
     WIND_COEFFICIENTS,
@@ -54,6 +54,9 @@ _CURRENT_KEYS = {
 }
 
 
+FORCING_TABLES = ("current", "wind", "waves", "hull")  # tables of the sea's forces
+
+
 @dataclass(frozen=True)
 class EnvironmentRanges:
     """An environment whose numbers may be drawn per episode.
@@ -69,6 +72,21 @@ class EnvironmentRanges:
     @property
     def randomised(self) -> bool:
         return bool(self.ranges)
+
+    @property
+    def may_force(self) -> bool:
+        """Whether some episode may have current, wind or waves."""
+        return self.base.forcing_active or any(
+            t in FORCING_TABLES for t, *_ in self.ranges)
+
+    def check_ship(self, source: str, ship: ShipParams) -> None:
+        """Refuse current, wind and waves on an MMG hull: the sea's forces act through the
+        Nomoto hull's damping (:mod:`smass_mj.stages.sea_forcing`), which an MMG hull has
+        none of; its sensor noise and delays apply."""
+        if ship.mmg is not None and self.may_force:
+            raise ScenarioError(f"{source}: environment: current, wind and waves act on "
+                                "Nomoto hulls only, not on [ship] model = \"mmg\" (sensors "
+                                "and actuators apply to both)")
 
     def sample(self, rng: np.random.Generator | int | None = None) -> Environment:
         if not self.ranges:
@@ -306,8 +324,6 @@ def _parse(r: Reader, allow_ranges: bool) -> EnvironmentRanges:
     parts: dict[str, Any] = {}
     for name in TABLES:
         if r.has(name):
-            if not isinstance(r.table[name], Mapping):  # (Reader.sub would name "name.")
-                r.fail(name, f"expected a table, got {type(r.table[name]).__name__}")
             parts[name] = _PARSERS[name](_Table(r.sub(name), name, allow_ranges, ranges))
     return EnvironmentRanges(Environment(**parts), tuple(ranges))
 

@@ -24,10 +24,11 @@ def delay_step(buffer: np.ndarray, head: np.ndarray, slots: np.ndarray, value: n
     ticks ago into ``out[e]``: a delay of ``slots[e] - 1`` ticks."""
     for e in range(buffer.shape[0]):
         h = head[e]
-        buffer[e, h] = value[e]
-        h = h + 1 if h + 1 < slots[e] else 0
-        out[e] = buffer[e, h]
-        head[e] = h
+        nxt = h + 1 if h + 1 < slots[e] else 0
+        for k in range(buffer.shape[2]):
+            buffer[e, h, k] = value[e, k]
+            out[e, k] = buffer[e, nxt, k]
+        head[e] = nxt
 
 
 @njit(cache=True)
@@ -37,11 +38,14 @@ def hold_step(value: np.ndarray, held: np.ndarray, countdown: np.ndarray, period
     ``countdown[e]`` reaches 0 (then restarts it at ``period[e]`` ticks) and outputs its
     held sample."""
     for e in range(value.shape[0]):
-        if countdown[e] <= 0:
-            held[e] = value[e]
+        sample = countdown[e] <= 0
+        if sample:
             countdown[e] = period[e]
         countdown[e] -= 1
-        out[e] = held[e]
+        for k in range(value.shape[1]):
+            if sample:
+                held[e, k] = value[e, k]
+            out[e, k] = held[e, k]
 
 
 class DelayLine:
@@ -54,15 +58,22 @@ class DelayLine:
 
     def reset(self, env: int, value: np.ndarray, steps: int) -> None:
         """Environment ``env`` delays by ``steps`` >= 0 ticks, starting full of ``value``."""
-        if steps < 0:
-            raise ValueError(f"a delay of {steps} ticks")
-        if steps >= self.buffer.shape[1]:  # keep the other rings' rows where they are
-            grown = np.zeros((self.buffer.shape[0], steps + 1, self.buffer.shape[2]))
+        self.restart(np.array([env]), np.asarray(value, dtype=float)[None],
+                     np.array([steps]))
+
+    def restart(self, envs: np.ndarray, values: np.ndarray, steps: np.ndarray) -> None:
+        """Environments ``envs`` delay by ``steps`` (n,) >= 0 ticks, each starting full of
+        its row of ``values`` (n, K)."""
+        if len(steps) and steps.min() < 0:
+            raise ValueError(f"a delay of {int(steps.min())} ticks")
+        longest = int(steps.max()) if len(steps) else 0
+        if longest >= self.buffer.shape[1]:  # keep the other rings' rows where they are
+            grown = np.zeros((self.buffer.shape[0], longest + 1, self.buffer.shape[2]))
             grown[:, :self.buffer.shape[1]] = self.buffer
             self.buffer = grown
-        self.buffer[env] = value
-        self.head[env] = 0
-        self.slots[env] = steps + 1
+        self.buffer[envs] = values[:, None, :]
+        self.head[envs] = 0
+        self.slots[envs] = steps + 1
 
     def __call__(self, value: np.ndarray, out: np.ndarray) -> None:
         delay_step(self.buffer, self.head, self.slots, value, out)
@@ -82,6 +93,15 @@ class SampleHold:
         if period is not None:
             self.period[env] = max(period, 1)
         self.countdown[env] = phase
+
+    def due(self) -> np.ndarray:
+        """(E,) bool: the environments that sample on the coming tick."""
+        return self.countdown <= 0
+
+    def restart(self, envs: np.ndarray, periods: np.ndarray) -> None:
+        """Environments ``envs`` sample every ``periods`` (n,) ticks from their next one."""
+        self.period[envs] = np.maximum(periods, 1)
+        self.countdown[envs] = 0
 
     def __call__(self, value: np.ndarray, out: np.ndarray) -> None:
         hold_step(value, self.held, self.countdown, self.period, out)

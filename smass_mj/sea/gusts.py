@@ -65,6 +65,26 @@ def harmonic_sum(amplitude: np.ndarray, omega: np.ndarray, phase: np.ndarray, t:
         out[e] = s
 
 
+@njit(cache=True)
+def gust_step(state: np.ndarray, decay: np.ndarray, kick: np.ndarray, normals: np.ndarray,
+              mean: np.ndarray, mean_source: np.ndarray, norsok: np.ndarray,
+              amplitude: np.ndarray, omega: np.ndarray, phase: np.ndarray, t: np.ndarray,
+              speed: np.ndarray, source: np.ndarray) -> None:
+    """One tick of every environment's gusts: the Gauss-Markov states (2, E) stepped with
+    ``normals`` (E, 2) (:func:`gauss_markov_step`), the NORSOK harmonics summed at times
+    ``t`` where ``norsok`` (:func:`harmonic_sum`); the speed (clipped at 0) and the
+    direction into ``speed`` and ``source``."""
+    for e in range(mean.shape[0]):
+        for k in range(2):
+            state[k, e] = decay[k, e] * state[k, e] + kick[k, e] * normals[e, k]
+        gust = 0.0
+        if norsok[e]:
+            for j in range(amplitude.shape[1]):
+                gust += amplitude[e, j] * math.cos(omega[e, j] * t[e] + phase[e, j])
+        speed[e] = max(mean[e] + state[0, e] + gust, 0.0)
+        source[e] = mean_source[e] + state[1, e]
+
+
 class Gusts:
     """The wind speed (m/s) and direction (rad, from) of ``n_env`` environments.
 
@@ -89,13 +109,17 @@ class Gusts:
         self.source = np.zeros(n_env)
         self._gust = np.zeros(n_env)
         self.norsok = np.zeros(n_env, dtype=bool)
+        self._std = np.zeros((2, n_env))  # gauss-markov stationary std of speed, direction
+        self._wind: list[tuple[WindParams, float] | None] = [None] * n_env
 
     def set(self, env: int, wind: WindParams, time_scale: float,
             rng: np.random.Generator) -> None:
         """Environment ``env`` gets ``wind``; its gust state restarts from its stationary
         distribution (drawn from ``rng``)."""
+        self._wind[env] = wind, time_scale
         self.mean[env], self.mean_source[env] = wind.speed, wind.direction
         self.decay[:, env], self.kick[:, env], self.state[:, env] = 1.0, 0.0, 0.0
+        self._std[:, env] = 0.0
         self.amplitude[env] = 0.0
         self.norsok[env] = wind.gusts == "norsok" and wind.speed > 0
         if wind.gusts == "gauss-markov":
@@ -103,6 +127,7 @@ class Gusts:
             for k, std in enumerate((wind.gust_std, wind.gust_direction_std)):
                 self.decay[k, env], self.kick[k, env] = a, std * math.sqrt(1.0 - a * a)
                 self.state[k, env] = std * rng.standard_normal()
+                self._std[k, env] = std
         elif self.norsok[env]:
             top = 0.5 / (self.tick * time_scale)  # the tick's Nyquist frequency
             m = self.amplitude.shape[1]
@@ -111,10 +136,21 @@ class Gusts:
         self.speed[env], self.source[env] = max(wind.speed + self.state[0, env], 0.0), \
             wind.direction + self.state[1, env]
 
+    def restart(self, env: int, rng: np.random.Generator) -> None:
+        """Environment ``env``'s gusts drawn anew in the wind it was last :meth:`set` to."""
+        if self.norsok[env]:
+            wind, time_scale = self._wind[env]  # type: ignore[misc]
+            self.set(env, wind, time_scale, rng)
+            return
+        s = self._std[:, env]
+        if s[0] > 0.0 or s[1] > 0.0:
+            self.state[:, env] = s * rng.standard_normal(2)
+        else:
+            self.state[:, env] = 0.0
+        self.speed[env] = max(self.mean[env] + self.state[0, env], 0.0)
+        self.source[env] = self.mean_source[env] + self.state[1, env]
+
     def step(self, normals: np.ndarray, t: np.ndarray) -> None:
-        gauss_markov_step(self.state[0], self.decay[0], self.kick[0], normals[:, 0])
-        gauss_markov_step(self.state[1], self.decay[1], self.kick[1], normals[:, 1])
-        if self.norsok.any():
-            harmonic_sum(self.amplitude, self.omega, self.phase, t, self._gust)
-        np.maximum(self.mean + self.state[0] + self._gust, 0.0, out=self.speed)
-        np.add(self.mean_source, self.state[1], out=self.source)
+        gust_step(self.state, self.decay, self.kick, normals, self.mean, self.mean_source,
+                  self.norsok, self.amplitude, self.omega, self.phase, t, self.speed,
+                  self.source)

@@ -38,6 +38,7 @@ force and moment units: the unit-mass model hull's accelerations).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -46,10 +47,14 @@ from scipy.special import i1e, k1e
 
 from smass_mj.sea.params import HullParams, WaveParams
 from smass_mj.sea.scale import GRAVITY, FullScale
-from smass_mj.sea.spectra import harmonics, jonswap
+from smass_mj.sea.spectra import jonswap_bins
 
 # rows of the per-environment hull table
 H_L, H_B, H_FORCE, H_MOMENT = range(4)
+# the per-component arrays of a WaveField, the rows of its table
+_ROWS = ("amplitude", "k", "cos_dir", "sin_dir", "kx", "ky", "omega", "phase", "fk", "drift")
+(R_AMPLITUDE, R_K, R_COS, R_SIN, R_KX, R_KY, R_OMEGA, R_PHASE, R_FK, R_DRIFT) = range(10)
+_NONE = np.zeros(0)
 
 
 def draught_factor(kt: np.ndarray) -> np.ndarray:
@@ -60,16 +65,86 @@ def draught_factor(kt: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + r)
 
 
+@functools.cache
+def draught_table() -> tuple[np.ndarray, np.ndarray]:
+    """alpha_T tabulated for the compiled sea: ln(k T) on a grid over 1e-4..1e2 and
+    ln(alpha_T) there (alpha_T goes as (k T)^4 in long waves, so the log-log curve is
+    nearly straight; linear interpolation in it is within 1e-6 of alpha_T, tested);
+    beyond the grid the end values hold (alpha_T is 1 to double precision above
+    k T = 25)."""
+    x = np.linspace(math.log(1e-4), math.log(1e2), 16385)
+    y = np.log(draught_factor(np.exp(x)))
+    x.flags.writeable = y.flags.writeable = False
+    return x, y
+
+
 def spread_directions(n: int, exponent: float, rng: np.random.Generator) -> np.ndarray:
     """``n`` direction offsets (rad) from the cos^exponent spreading function on
-    (-pi/2, pi/2), by rejection; all zero for exponent 0 (a long-crested sea)."""
+    (-pi/2, pi/2), by inverse transform sampling of ``n`` uniforms; all zero for
+    exponent 0 (a long-crested sea)."""
+    u = rng.random(n)
     if exponent <= 0:
         return np.zeros(n)
-    out = np.empty(0)
-    while len(out) < n:
-        d = rng.uniform(-math.pi / 2, math.pi / 2, 4 * n)
-        out = np.concatenate([out, d[rng.random(4 * n) < np.cos(d) ** exponent]])
-    return out[:n]
+    cdf, grid = spreading_quantiles(float(exponent))
+    return np.interp(u, cdf, grid)
+
+
+@functools.lru_cache(maxsize=64)
+def spreading_quantiles(exponent: float, points: int = 4097
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The cos^exponent spreading's cumulative distribution on a grid over (-pi/2, pi/2),
+    (cdf, angle), for inverse transform sampling (trapezoidal rule; read-only, cached)."""
+    grid = np.linspace(-math.pi / 2, math.pi / 2, points)
+    pdf = np.cos(grid) ** exponent
+    cdf = np.concatenate([[0.0], np.cumsum((pdf[1:] + pdf[:-1]) / 2 * np.diff(grid))])
+    cdf /= cdf[-1]
+    cdf.flags.writeable = grid.flags.writeable = False
+    return cdf, grid
+
+
+# the numbers of one sea that fill_sea reads, in order
+(S_HS, S_WP, S_HEADING, S_RHO_G, S_DRAUGHT, S_LENGTH, S_TIME, S_FIRST_ORDER, S_DRIFT) = range(9)
+
+
+@functools.lru_cache(maxsize=256)
+def sea_numbers(waves: WaveParams, hull: HullParams, scale: FullScale) -> np.ndarray:
+    """The numbers :func:`fill_sea` reads of a sea state on a hull at a scale (cached)."""
+    out = np.array([waves.significant_height, 2.0 * math.pi / waves.peak_period,
+                    waves.direction + math.pi, waves.water_density * GRAVITY, hull.draught,
+                    scale.length, scale.time, float(waves.first_order), float(waves.drift)])
+    out.flags.writeable = False
+    return out
+
+
+@njit(cache=True)
+def fill_sea(unit_edges: np.ndarray, unit_energy: np.ndarray, sea: np.ndarray,
+             quantiles: np.ndarray, angles: np.ndarray, u: np.ndarray, table_x: np.ndarray,
+             table_y: np.ndarray, table: np.ndarray, env: int) -> None:
+    """One sea's components into environment ``env``'s columns of a WaveField's ``table``
+    (rows amplitude, k, cos_dir, sin_dir, kx, ky, omega, phase, fk, drift) from the
+    uniforms ``u`` (3, C): component i's frequency in bin i (``unit_edges`` x w_p), its
+    phase, and its direction offset (inverse transform of the spreading's ``quantiles``
+    over ``angles``; none if ``angles`` is empty). ``sea`` holds :func:`sea_numbers`;
+    waves travel along its heading plus the offset."""
+    hs, wp, rho_g, draught = sea[S_HS], sea[S_WP], sea[S_RHO_G], sea[S_DRAUGHT]
+    for i in range(unit_energy.shape[0]):
+        a = hs * math.sqrt(2.0 * unit_energy[i])
+        w = wp * (unit_edges[i] + u[0, i] * (unit_edges[i + 1] - unit_edges[i]))
+        d = sea[S_HEADING]
+        if angles.shape[0]:
+            d += np.interp(u[2, i], quantiles, angles)
+        kk = w * w / GRAVITY
+        c, s = math.cos(d), math.sin(d)
+        alpha = math.exp(np.interp(math.log(kk * draught), table_x, table_y))
+        table[R_AMPLITUDE, env, i], table[R_K, env, i] = a, kk
+        table[R_COS, env, i], table[R_SIN, env, i] = c, s
+        table[R_KX, env, i] = kk * sea[S_LENGTH] * c
+        table[R_KY, env, i] = kk * sea[S_LENGTH] * s
+        table[R_OMEGA, env, i] = w * sea[S_TIME]
+        table[R_PHASE, env, i] = 2.0 * math.pi * u[1, i]
+        table[R_FK, env, i] = rho_g * a * -math.expm1(-kk * draught) / kk \
+            if sea[S_FIRST_ORDER] else 0.0
+        table[R_DRIFT, env, i] = 0.5 * rho_g * a * a * alpha if sea[S_DRIFT] else 0.0
 
 
 class WaveField:
@@ -83,12 +158,12 @@ class WaveField:
     """
 
     def __init__(self, n_env: int, components: int) -> None:
-        shape = (n_env, components)
-        for name in ("amplitude", "k", "cos_dir", "sin_dir", "kx", "ky", "omega", "phase",
-                     "fk", "drift"):
-            setattr(self, name, np.zeros(shape))
+        self.table = np.zeros((len(_ROWS), n_env, components))  # the arrays below, stacked
+        for j, name in enumerate(_ROWS):
+            setattr(self, name, self.table[j])
         self.hull = np.ones((n_env, 4))
         self.active = np.zeros(n_env, dtype=bool)
+        self._sea: list[tuple | None] = [None] * n_env  # fill_sea's arguments but the draws
 
     def set(self, env: int, waves: WaveParams, hull: HullParams, scale: FullScale,
             rng: np.random.Generator) -> None:
@@ -96,31 +171,26 @@ class WaveField:
         self.hull[env] = hull.length, hull.beam, scale.force, scale.moment
         self.active[env] = waves.active
         for a in (self.amplitude, self.fk, self.drift):
-            a[env] = 0.0
+            a[env] = 0.0  # columns beyond the sea's components stay zero: no load
+        self._sea[env] = None
         if not waves.active:
             return
         c = waves.components
         if c > self.amplitude.shape[1]:
             raise ValueError(f"{c} wave components, more than the {self.amplitude.shape[1]} "
                              "this field holds")
-        wp = 2.0 * math.pi / waves.peak_period
-        edges = np.linspace(waves.band[0] * wp, waves.band[1] * wp, c + 1)
-        amp, w, phase = harmonics(
-            lambda x: jonswap(x, waves.significant_height, waves.peak_period, waves.gamma),
-            edges, rng)
-        heading = waves.direction + math.pi + spread_directions(c, waves.spreading, rng)
-        k = w**2 / GRAVITY
-        rho_g = waves.water_density * GRAVITY
-        row = slice(0, c)  # columns beyond c stay zero: no load
-        self.amplitude[env, row], self.k[env, row], self.phase[env, row] = amp, k, phase
-        self.cos_dir[env, row], self.sin_dir[env, row] = np.cos(heading), np.sin(heading)
-        self.kx[env, row] = k * scale.length * np.cos(heading)
-        self.ky[env, row] = k * scale.length * np.sin(heading)
-        self.omega[env, row] = w * scale.time
-        if waves.first_order:
-            self.fk[env, row] = rho_g * amp * -np.expm1(-k * hull.draught) / k
-        if waves.drift:
-            self.drift[env, row] = 0.5 * rho_g * amp**2 * draught_factor(k * hull.draught)
+        quantiles, angles = spreading_quantiles(waves.spreading) if waves.spreading > 0 \
+            else (_NONE, _NONE)
+        self._sea[env] = (*jonswap_bins(waves.gamma, waves.band, c),
+                          sea_numbers(waves, hull, scale), quantiles, angles)
+        self.redraw(env, rng)
+
+    def redraw(self, env: int, rng: np.random.Generator) -> None:
+        """A new sea for environment ``env`` in the sea state it was last :meth:`set` to:
+        its components' frequencies, phases and directions drawn from ``rng``."""
+        sea = self._sea[env]
+        if sea is not None:
+            fill_sea(*sea, rng.random((3, len(sea[1]))), *draught_table(), self.table, env)
 
     def first_order(self, env_of: np.ndarray, pos: np.ndarray, heading: np.ndarray,
                     velocity: np.ndarray, yaw_rate: np.ndarray, t: np.ndarray, step: float,
@@ -130,9 +200,11 @@ class WaveField:
                       self.omega, self.phase, self.hull, env_of, pos, heading, velocity,
                       yaw_rate, t, step, out)
 
-    def mean_drift(self, env_of: np.ndarray, heading: np.ndarray, out: np.ndarray) -> None:
+    def mean_drift(self, env_of: np.ndarray, heading: np.ndarray, out: np.ndarray,
+                   add: bool = False) -> None:
         """See :func:`drift_forces`."""
-        drift_forces(self.drift, self.cos_dir, self.sin_dir, self.hull, env_of, heading, out)
+        drift_forces(self.drift, self.cos_dir, self.sin_dir, self.hull, env_of, heading, out,
+                     add)
 
     def elevation(self, env: int, x: np.ndarray, y: np.ndarray, t: float) -> np.ndarray:
         """Surface elevation (m, full scale) of environment ``env`` at points (u) and
@@ -212,9 +284,9 @@ def froude_krylov(fk: np.ndarray, k: np.ndarray, cos_dir: np.ndarray, sin_dir: n
 @njit(cache=True)
 def drift_forces(drift: np.ndarray, cos_dir: np.ndarray, sin_dir: np.ndarray,
                  hull: np.ndarray, env_of: np.ndarray, heading: np.ndarray,
-                 out: np.ndarray) -> None:
+                 out: np.ndarray, add: bool = False) -> None:
     """Mean second-order drift load (surge, sway, yaw; model units, body frame) on each
-    hull n with ``heading[n]`` (rad), into ``out[n]``."""
+    hull n with ``heading[n]`` (rad), into ``out[n]`` (added to it with ``add``)."""
     for n in range(heading.shape[0]):
         e = env_of[n]
         cp, sp = math.cos(heading[n]), math.sin(heading[n])
@@ -224,6 +296,9 @@ def drift_forces(drift: np.ndarray, cos_dir: np.ndarray, sin_dir: np.ndarray,
             sb = sin_dir[e, i] * cp - cos_dir[e, i] * sp
             fx += drift[e, i] * cb * abs(cb)
             fy += drift[e, i] * sb * abs(sb)
-        out[n, 0] = fx * hull[e, H_B] / hull[e, H_FORCE]
-        out[n, 1] = fy * hull[e, H_L] / hull[e, H_FORCE]
-        out[n, 2] = 0.0
+        fx, fy = fx * hull[e, H_B] / hull[e, H_FORCE], fy * hull[e, H_L] / hull[e, H_FORCE]
+        if add:
+            out[n, 0] += fx
+            out[n, 1] += fy
+        else:
+            out[n, 0], out[n, 1], out[n, 2] = fx, fy, 0.0

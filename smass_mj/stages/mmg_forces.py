@@ -30,13 +30,17 @@ from smass_mj.stages.params import StepParams
 from smass_mj.state import State
 
 
-def mmg_physics(state: State, params: StepParams, backend: Backend) -> None:
+def mmg_physics(state: State, params: StepParams, backend: Backend,
+                command: np.ndarray | None = None) -> None:
     """One decision of every MMG hull: ``n_substeps`` times the forces of the current
-    state, then one MuJoCo substep; the contact counts go to ``state.buffers.contacts``."""
+    state, then one MuJoCo substep; the contact counts go to ``state.buffers.contacts``.
+    The steering gears act on ``command`` (N, H) rad (the hulls' own commands if None;
+    the sea stage passes the own ship's delayed one)."""
     h, b, f = state.hulls, state.buffers, params.mmg
     assert f is not None
     for k in range(params.options.n_substeps):
-        mmg_substep(f.coefficients, f.scalars, h.qpos, h.qvel, h.ctrl, h.command, h.rudder,
+        mmg_substep(f.coefficients, f.scalars, h.qpos, h.qvel, h.ctrl,
+                    h.command if command is None else command, h.rudder,
                     b.plan, k, b.substep_plan)
         backend.advance(b.substep_plan, b.substep_contacts)
         b.contacts[:, k] = b.substep_contacts[:, 0]

@@ -21,8 +21,11 @@ the step the exact zero-order-hold solution of tau v' = -v + tau F / m for them 
 current needs no such gain: it enters as a shift of the damping's own set-point.
 
 Within a decision each hull's pose at substep k is predicted from the decision's start,
-x + v k h and psi + r k h (h the physics step), since the plan is fixed before the
-substeps run; loads that vary along that motion are thus held to first order.
+x + v t and psi + r t (h the physics step), since the plan is fixed before the substeps
+run. The current is sampled at the middle of each substep, t = (k + 1/2) h, so that the
+position update of a hull drifting with the water is the midpoint rule (a stopped hull
+in a Rankine vortex keeps its radius to 7e-4 over 40 s; tests/test_sea_engine.py); its
+damping axes, which MuJoCo takes at the substep's start, at t = k h.
 
 :func:`merge_plan` puts the result into the engine's plan beside the steering gear's yaw
 moments.
@@ -36,7 +39,7 @@ import numpy as np
 from numba import njit
 
 from smass_mj.params import ShipParams
-from smass_mj.sea.current import CurrentBatch, current_force
+from smass_mj.sea.current import CurrentBatch
 from smass_mj.sea.gusts import Gusts
 from smass_mj.sea.params import Environment
 from smass_mj.sea.scale import FullScale
@@ -71,10 +74,12 @@ def merge_plan(plan: np.ndarray, sea: np.ndarray) -> None:
 @njit(cache=True)
 def _accumulate(out: np.ndarray, hulls: int, world: np.ndarray, held: np.ndarray,
                 waves: np.ndarray, gain: np.ndarray, heading: np.ndarray,
-                yaw_rate: np.ndarray, step: float) -> None:
+                yaw_rate: np.ndarray, step: float, add_yaw: bool) -> None:
     """out[i, k] = world-frame loads ``world[k]`` (S, N, 3) plus the body-frame loads
     ``held`` (N, 3) and ``waves[:, k]`` (N, S, 3), times the per-axis ``gain`` (3,),
-    rotated by each substep's predicted heading ``heading + k * step * yaw_rate``."""
+    rotated by each substep's predicted heading ``heading + k * step * yaw_rate``; with
+    ``add_yaw`` the yaw columns are added to (the steering gear's moments stay), else
+    set."""
     for i in range(out.shape[0]):
         for h in range(hulls):
             n = i * hulls + h
@@ -85,8 +90,22 @@ def _accumulate(out: np.ndarray, hulls: int, world: np.ndarray, held: np.ndarray
                 by = gain[1] * (held[n, 1] + waves[n, k, 1])
                 out[i, k, 3 * h] = world[k, n, 0] + c * bx - s * by
                 out[i, k, 3 * h + 1] = world[k, n, 1] + s * bx + c * by
-                out[i, k, 3 * h + 2] = world[k, n, 2] + gain[2] * (held[n, 2]
-                                                                   + waves[n, k, 2])
+                yaw = world[k, n, 2] + gain[2] * (held[n, 2] + waves[n, k, 2])
+                out[i, k, 3 * h + 2] = out[i, k, 3 * h + 2] + yaw if add_yaw else yaw
+
+
+@njit(cache=True)
+def _hull_state(qpos: np.ndarray, qvel: np.ndarray, position: np.ndarray,
+                heading: np.ndarray, velocity: np.ndarray, yaw_rate: np.ndarray) -> None:
+    """The hulls' (nsim, H, 3) poses and velocities as flat (nsim * H, ...) arrays."""
+    hulls = qpos.shape[1]
+    for i in range(qpos.shape[0]):
+        for h in range(hulls):
+            n = i * hulls + h
+            position[n, 0], position[n, 1], heading[n] = qpos[i, h, 0], qpos[i, h, 1], \
+                qpos[i, h, 2]
+            velocity[n, 0], velocity[n, 1], yaw_rate[n] = qvel[i, h, 0], qvel[i, h, 1], \
+                qvel[i, h, 2]
 
 
 class SeaForcing:
@@ -109,31 +128,69 @@ class SeaForcing:
         self.env_of = np.repeat(np.arange(nsim), hulls)
         self.out = np.zeros((nsim, n_substeps, 3 * hulls))
         n = nsim * hulls
-        self._pos, self._psi, self._t = np.zeros((n, 2)), np.zeros(n), np.zeros(nsim)
-        self._c, self._rate = np.zeros((n, 2)), np.zeros(n)
         self._world = np.zeros((n_substeps, n, 3))  # current, per substep
         self._held = np.zeros((n, 3))  # wind and drift, held over the decision
-        self._tmp = np.zeros((n, 3))
+        self._flat = (np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros(n))
         self._waves = np.zeros((n, n_substeps, 3))
-        self.has = dict(current=False, wind=False, waves=False)
-        self._active = np.zeros((3, nsim), dtype=bool)
+        self._active = np.zeros((3, nsim), dtype=bool)  # current, wind, waves per env
+        self._last: list[Environment | None] = [None] * nsim  # what reset last set
+        self._scales: list[FullScale | None] = [None] * nsim
+
+        self._acting = (False, False, False)  # any simulation's current, wind, waves
+
+    @property
+    def active(self) -> bool:
+        """Whether current, wind or waves act in any simulation."""
+        return any(self._acting)
+
+    @property
+    def has(self) -> dict[str, bool]:
+        """Which of current, wind and waves act in some simulation."""
+        return dict(zip(("current", "wind", "waves"), self._acting, strict=True))
 
     def reset(self, env: int, environment: Environment,
-              seed: int | np.random.SeedSequence) -> None:
-        """Simulation ``env`` gets ``environment``; its gusts and sea are drawn from
-        children of ``seed`` (the same seed gives the same sea)."""
-        gust_seed, wave_seed, stream_seed = children(seed, 3)
-        scale = FullScale.of(self.ship, environment.hull)
-        self.current.set(env, environment.current)
-        self.wind.set(env, environment.wind, environment.hull, scale)
-        self.gusts.set(env, environment.wind, scale.time, np.random.default_rng(gust_seed))
-        self.waves.set(env, environment.waves, environment.hull, scale,
-                       np.random.default_rng(wave_seed))
-        self.streams.seed(env, stream_seed)
-        self._active[:, env] = (environment.current.active, environment.wind.active,
-                                environment.waves.active)
-        self.has = dict(zip(("current", "wind", "waves"), self._active.any(axis=1),
-                            strict=True))
+              seed: int | np.random.SeedSequence | np.random.Generator) -> None:
+        """Simulation ``env`` gets ``environment``. A seed gives its gusts, its sea and its
+        gust stream each a child of it (the same seed, the same sea); a Generator is
+        drawn from in that order and then continued by the gust stream. The parameters
+        of the environment ``env`` had before are kept when it is the same object: only
+        the gust state and the sea are drawn anew."""
+        if isinstance(seed, np.random.Generator):
+            gust_rng = wave_rng = stream_rng = seed
+        else:
+            gust_rng, wave_rng, stream_rng = (np.random.default_rng(s)
+                                              for s in children(seed, 3))
+        scale = self._scales[env]
+        if environment is self._last[env] and scale is not None:
+            self.gusts.restart(env, gust_rng)
+            self.waves.redraw(env, wave_rng)
+        else:
+            scale = self._scales[env] = FullScale.of(self.ship, environment.hull)
+            self.current.set(env, environment.current)
+            self.wind.set(env, environment.wind, environment.hull, scale)
+            self.gusts.set(env, environment.wind, scale.time, gust_rng)
+            self.waves.set(env, environment.waves, environment.hull, scale, wave_rng)
+            self._active[:, env] = (environment.current.active, environment.wind.active,
+                                    environment.waves.active)
+            self._acting = tuple(self._active.any(axis=1).tolist())
+            self._last[env] = environment
+        self.streams.seed(env, stream_rng)
+
+    def scale_of(self, env: int) -> FullScale:
+        """Simulation ``env``'s full scale (its environment's hull against the ship)."""
+        scale = self._scales[env]
+        return scale if scale is not None else FullScale.of(self.ship, Environment().hull)
+
+    def current_at(self, env: int, position: np.ndarray, time: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Simulation ``env``'s current (u/s, world) at ``position`` (H, 2) u and ``time``
+        s, (H, 2), and the water's rotation rate there (rad/s), (H,)."""
+        pos = np.ascontiguousarray(position, dtype=float).reshape(-1, 2)
+        out, rate = np.zeros_like(pos), np.zeros(len(pos))
+        t = np.zeros(self.nsim)
+        t[env] = time
+        self.current.sample(np.full(len(pos), env), pos, t, out, rate)
+        return out, rate
 
     def plan(self, position: np.ndarray, heading: np.ndarray, velocity: np.ndarray,
              yaw_rate: np.ndarray, time: np.ndarray) -> np.ndarray:
@@ -142,33 +199,49 @@ class SeaForcing:
         ``velocity`` (nsim, H, 2) u/s, ``yaw_rate`` (nsim, H) rad/s, at each simulation's
         ``time`` (nsim,) s. The array is reused by the next call.
 
-        The current is sampled at each substep's predicted position; the wind load (with
+        The current is sampled at each substep's predicted mid-substep position and time
+        (its axes at the substep's predicted start heading); the wind load (with
         this decision's gusts) and the drift are taken at the decision's start and held
         in body axes; the first-order wave load is each substep's mean."""
-        pos0, psi0 = position.reshape(-1, 2), heading.reshape(-1)
-        vel, r = velocity.reshape(-1, 2), yaw_rate.reshape(-1)
-        self._world[:] = 0.0
-        self._held[:] = 0.0
-        self._waves[:] = 0.0
-        if self.has["current"]:
+        self._into(self.out, False, position, heading, velocity, yaw_rate, time)
+        return self.out
+
+    def add_to(self, plan: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, time: np.ndarray
+               ) -> None:
+        """:meth:`plan` of hulls at ``qpos`` and ``qvel`` (nsim, H, 3: x, y, psi and their
+        rates) written straight into the engine's force plan (nsim, S, 3 H), as
+        :func:`merge_plan` would: its x and y columns set, its yaw columns (the steering
+        gear's moments) added to."""
+        position, heading, velocity, yaw_rate = self._flat
+        _hull_state(qpos, qvel, position, heading, velocity, yaw_rate)
+        self._loads(plan, True, position, heading, velocity, yaw_rate, time)
+
+    def _into(self, out: np.ndarray, add_yaw: bool, position: np.ndarray,
+              heading: np.ndarray, velocity: np.ndarray, yaw_rate: np.ndarray,
+              time: np.ndarray) -> None:
+        self._loads(out, add_yaw, position.reshape(-1, 2), heading.reshape(-1),
+                    velocity.reshape(-1, 2), yaw_rate.reshape(-1), time)
+
+    def _loads(self, out: np.ndarray, add_yaw: bool, pos0: np.ndarray, psi0: np.ndarray,
+               vel: np.ndarray, r: np.ndarray, time: np.ndarray) -> None:
+        """The loads of flat hulls (``nsim * H`` rows) into ``out`` (nsim, S, 3 H)."""
+        current, wind, waves = self._acting
+        if current:
             g = self.gains
-            for k in range(self.n_substeps):
-                dt = k * self.h
-                np.multiply(vel, dt, out=self._pos)
-                self._pos += pos0
-                np.multiply(r, dt, out=self._psi)
-                self._psi += psi0
-                np.add(time, dt, out=self._t)
-                self.current.sample(self.env_of, self._pos, self._t, self._c, self._rate)
-                current_force(self._c, self._psi, g.surge_damping, g.sway_damping,
-                              self._rate, g.yaw_damping, self._world[k])
-        if self.has["wind"]:
+            self.current.substep_forces(self.env_of, pos0, vel, psi0, r, time, self.h,
+                                        g.surge_damping, g.sway_damping, g.yaw_damping,
+                                        self._world)
+        else:
+            self._world[:] = 0.0
+        if wind:
             self.gusts.step(self.streams.draw()[0], time)
             self.wind(self.env_of, psi0, vel, self.gusts.speed, self.gusts.source, self._held)
-        if self.has["waves"]:
+        else:
+            self._held[:] = 0.0
+        if waves:
             self.waves.first_order(self.env_of, pos0, psi0, vel, r, time, self.h, self._waves)
-            self.waves.mean_drift(self.env_of, psi0, self._tmp)
-            self._held += self._tmp
-        _accumulate(self.out, self.hulls, self._world, self._held, self._waves,
-                    self.held_gain, psi0, r, self.h)
-        return self.out
+            self.waves.mean_drift(self.env_of, psi0, self._held, add=True)
+        else:
+            self._waves[:] = 0.0
+        _accumulate(out, self.hulls, self._world, self._held, self._waves, self.held_gain,
+                    psi0, r, self.h, add_yaw)
