@@ -43,8 +43,8 @@ HALF, RADIUS, MARGIN, SHIP_MARGIN, STATIC_STEPS = range(5)
 
 @njit(cache=True)
 def _static_clearance(s: np.ndarray, segs: np.ndarray, n_segs: int, geo: np.ndarray) -> float:
-    """The hull's clearance (u) from the surfaces, exact below the margin (a lower bound
-    above it)."""
+    """The hull's clearance (u) from the first ``n_segs`` surfaces, exact below the margin
+    (a lower bound above it)."""
     half, radius = geo[HALF], geo[RADIUS]
     near = half + radius + geo[MARGIN] + 0.01
     ax, ay, bx, by = axis_ends(s[X], s[Y], s[PSI], half)
@@ -82,7 +82,7 @@ def _ship_clearance(s: np.ndarray, t: float, ais: np.ndarray, n_ais: int,
 @njit(cache=True)
 def track_value(s0: np.ndarray, first: float, then: float, commit: int, steps: int,
                 model: int, coeffs: np.ndarray, drift: np.ndarray, segs: np.ndarray,
-                n_segs: int, ais: np.ndarray, n_ais: int, geo: np.ndarray,
+                n_segs: np.ndarray, ais: np.ndarray, n_ais: int, geo: np.ndarray,
                 s: np.ndarray) -> float:
     """How clear the track holding ``first`` for ``commit`` steps, then ``then``, stays to
     ``steps``. Clear: its slack (u), the smallest over the steps of the hull's clearance
@@ -90,7 +90,8 @@ def track_value(s0: np.ndarray, first: float, then: float, commit: int, steps: i
     (>= 0). Not clear: a negative value, larger the later the predicted contact comes
     (``k - steps - 1`` for contact at step k; in [-1, -0.5) without contact), then the
     later the slack runs out. Surfaces count for the first ``geo[STATIC_STEPS]`` steps,
-    target ships to ``steps`` (``s`` is work space)."""
+    target ships to ``steps``; at step k only the first ``n_segs[k]`` surfaces (sorted by
+    distance) are within reach (``s`` is work space)."""
     s[:] = s0
     h = coeffs[coeffs.shape[0] - 1]
     low = math.inf
@@ -100,7 +101,7 @@ def track_value(s0: np.ndarray, first: float, then: float, commit: int, steps: i
         steps = min(steps, static_steps)
     for k in range(steps):
         advance(model, s, coeffs, first if k < commit else then, drift)
-        c_static = _static_clearance(s, segs, n_segs, geo) if k < static_steps else math.inf
+        c_static = _static_clearance(s, segs, n_segs[k], geo) if k < static_steps else math.inf
         c_ship = _ship_clearance(s, (k + 1) * h, ais, n_ais, geo)
         c = min(c_static - geo[MARGIN], c_ship - geo[SHIP_MARGIN])
         if c < 0.0 and short < 0:
@@ -113,8 +114,9 @@ def track_value(s0: np.ndarray, first: float, then: float, commit: int, steps: i
 
 @njit(cache=True)
 def _best(s0: np.ndarray, first: float, continuations: np.ndarray, commit: int, steps: int,
-          model: int, coeffs: np.ndarray, drift: np.ndarray, segs: np.ndarray, n_segs: int,
-          ais: np.ndarray, n_ais: int, geo: np.ndarray, s: np.ndarray) -> tuple[float, float]:
+          model: int, coeffs: np.ndarray, drift: np.ndarray, segs: np.ndarray,
+          n_segs: np.ndarray, ais: np.ndarray, n_ais: int, geo: np.ndarray,
+          s: np.ndarray) -> tuple[float, float]:
     """The best :func:`track_value` over the continuations of ``first`` (the candidate
     itself first) and that continuation; stops at the first clear one."""
     best = track_value(s0, first, first, commit, steps, model, coeffs, drift, segs, n_segs,
@@ -130,6 +132,21 @@ def _best(s0: np.ndarray, first: float, continuations: np.ndarray, commit: int, 
             if value > best:
                 best, plan = value, then
     return best, plan
+
+
+@njit(cache=True)
+def _within_reach(x: float, y: float, segs: np.ndarray, n_segs: int, speed: float, h: float,
+                  near: float, dist: np.ndarray, counts: np.ndarray) -> None:
+    """Sort the surfaces by their distance from the own ship at (x, y) and put into
+    ``counts[k]`` how many the hull can come within ``near`` of by prediction step k
+    (moving at most 1.05 ``speed``); the others only add clearance above the margin."""
+    for m in range(n_segs):
+        dist[m] = point_segment(x, y, segs[m, 0], segs[m, 1], segs[m, 2], segs[m, 3])
+    order = np.argsort(dist[:n_segs])
+    segs[:n_segs] = segs[:n_segs][order]
+    d = dist[:n_segs][order]
+    for k in range(counts.shape[0]):
+        counts[k] = np.searchsorted(d, 1.05 * speed * (k + 1) * h + near, side="right")
 
 
 @njit(cache=True)
@@ -180,27 +197,31 @@ def shield_batch(proposed: np.ndarray, candidates: np.ndarray, continuations: np
     h = coeffs[coeffs.shape[0] - 1]
     horizon = steps * h
     half, radius = geo[HALF], geo[RADIUS]
-    reach = 1.05 * speed * geo[STATIC_STEPS] * h + half + radius + geo[MARGIN]
-    ship_reach = 1.05 * speed * horizon + 2.0 * (half + radius) + geo[SHIP_MARGIN]
     segs, points = np.empty((3 * nb, 4)), np.empty((nb, 4))
     ais = np.empty((max(active.shape[1], 1), AIS_SIZE))
     s0, s = np.empty(STATE_SIZE), np.empty(STATE_SIZE)
     order = np.empty(candidates.shape[0], dtype=np.int64)
     values, plans = np.empty(candidates.shape[0]), np.empty(candidates.shape[0])
+    dist, counts = np.empty(3 * nb), np.empty(steps, dtype=np.int64)
+    near = half + radius + geo[MARGIN] + 0.01
     for i in range(n):
         choice[i], flags[i] = -1, KEPT
         was_engaged, engaged[i] = engaged[i], False
         x, y, psi = qpos[i, 0, 0], qpos[i, 0, 1], qpos[i, 0, 2]
+        fastest = speed + math.hypot(drift[i, 0], drift[i, 1])  # over the ground, u/s
+        reach = 1.05 * fastest * geo[STATIC_STEPS] * h + half + radius + geo[MARGIN]
+        ship_reach = 1.05 * fastest * horizon + 2.0 * (half + radius) + geo[SHIP_MARGIN]
         n_ais = ais_tracks(i, qpos, qvel, active, x, y, horizon, ship_reach, ais)
         n_segs = surfaces(x, y, psi, ranges[i], beam_cos, beam_sin, cutoff, ais, n_ais, half,
                           radius, tolerance, join, silhouette, reach, points, segs)
         if n_segs == 0 and n_ais == 0:
             continue
+        _within_reach(x, y, segs, n_segs, fastest, h, near, dist, counts)
         own_state(i, qpos, qvel, rudder, s0)
         p = proposed[i]
         last = plan[i]
         best, plan[i] = _best(s0, p, continuations, commit, steps, model, coeffs, drift[i],
-                              segs, n_segs, ais, n_ais, geo, s)
+                              segs, counts, ais, n_ais, geo, s)
         if best >= 0.0:
             continue
         _order(p, candidates, order)
@@ -208,7 +229,7 @@ def shield_batch(proposed: np.ndarray, candidates: np.ndarray, continuations: np
         for j in range(order.shape[0]):
             c = candidates[order[j]]
             value, then = (proposed_value, proposed_plan) if c == p else _best(
-                s0, c, continuations, commit, steps, model, coeffs, drift[i], segs, n_segs,
+                s0, c, continuations, commit, steps, model, coeffs, drift[i], segs, counts,
                 ais, n_ais, geo, s)
             values[order[j]], plans[order[j]] = value, then
             if value > best:
