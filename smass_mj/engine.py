@@ -27,6 +27,7 @@ from smass_mj.info import InfoTable
 from smass_mj.layouts import LayoutPool, ScenarioMix, start_pose, write_targets
 from smass_mj.options import CONTINUOUS_RUDDER_DEG, DISCRETE_RUDDER_DEG, EngineOptions
 from smass_mj.params import SensorParams, ShipParams
+from smass_mj.safety.params import load_safety
 from smass_mj.scenarios import Scenario, ScenarioSource
 from smass_mj.scenarios.limits import check_ship
 from smass_mj.stages import observation
@@ -36,8 +37,10 @@ from smass_mj.stages.params import StepParams
 from smass_mj.stages.physics import physics
 from smass_mj.stages.progress import begin_targets, progress
 from smass_mj.stages.reward import TERMS, reward
+from smass_mj.stages.safety import SafetyGeometry, begin_safety, safety
 from smass_mj.stages.sea import SeaStages
 from smass_mj.stages.sensing import sense
+from smass_mj.stages.shield import Shield, shield
 from smass_mj.stages.stability import Stability
 from smass_mj.stages.termination import terminate
 from smass_mj.state import (
@@ -105,6 +108,9 @@ class Engine:
         k = self.index.n_hulls - 1
         self.params = StepParams.make(o, ship, self.mix.sensor, self.mix.reward, k,
                                       self.index.own_body)
+        safety_params = load_safety()
+        self.safety = SafetyGeometry.make(self.params, safety_params.domain)
+        self.shield = Shield.make(self.params, n, safety_params.shield) if o.shield else None
         self.state = _allocate(self.backend, n, k, self.slots.targets, self.sensor.beams,
                                o.n_substeps, self.model.nv)
         self.seed = int(np.random.SeedSequence().entropy % 2**63) if seed is None else int(seed)
@@ -130,10 +136,13 @@ class Engine:
         ``benchmarks/step_breakdown.py`` times each stage.
         """
         s, p = self.state, self.params
+        if self.shield is not None:
+            actions = shield(self.observed_state, p, self.shield, actions)
         command(s, p, actions)
         physics(s, p, self.backend, self.sea)
         sense(s, p, self.backend)
         progress(s, p)
+        safety(s, p, self.safety)
         encounters(s, p)
         rewards = reward(s, p)
         terminated, truncated = terminate(s, rewards)
@@ -142,6 +151,15 @@ class Engine:
         obs = self.observe()
         self.stability.check(obs, rewards, s.episode.time, truncated)  # failed: truncated
         return obs, rewards, terminated, truncated
+
+    @property
+    def observed_state(self) -> State:
+        """The state as the own ships measure it (noisy, held, delayed ranges, pose and
+        target-ship reports; the true state with perfect sensors): what the observation
+        and the safety filter read."""
+        if self.sea is None or self.sea.measured is None:
+            return self.state
+        return self.sea.measured
 
     def observe(self, ids: np.ndarray | None = None) -> np.ndarray:
         """Observations of every env (or of envs ``ids``), (N, obs_dim) float32."""
@@ -196,6 +214,7 @@ class Engine:
         encounters(s, self.params, ids)
         if self.sea is not None:
             self.sea.begin_sensing(s, ids)
+        begin_safety(s, self.params, self.safety, ids)
         return self.observe(ids)
 
     # --- outputs -------------------------------------------------------------------------

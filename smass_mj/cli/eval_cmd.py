@@ -1,14 +1,16 @@
 """``smass-mj eval SCENARIO... [--policy RUN_DIR|CHECKPOINT|NAME] [--episodes N]
 [--seed S] [--ship PRESET [--ship-scale scenario|preset]] [--json FILE] [--markdown FILE]
-[--videos DIR]``.
+[--videos DIR] [--shield]``.
 
 Runs the policy headless on the batched engine and prints success, collision and timeout
 rates, time to goal, path length and ratio, minimum clearance and rudder activity per
-scenario. A random-layout generator (``random``) gives ``--episodes`` held-out layouts of
-one episode each. ``--ship`` sails every scenario with another ship preset in place of
-its ``[ship]`` (:func:`smass_mj.manoeuvres.ships.in_place_of`): by default at the
-scenario ship's length and speed, so only the dynamics change. docs/evaluation.md has
-the metrics and the JSON schema.
+scenario, then the safety metrics (S1, target ships, ship domain, the safety filter's
+interventions; ``--shield`` runs with the filter). A random-layout generator (``random``)
+gives ``--episodes`` held-out layouts of one episode each. ``--ship`` sails every
+scenario with another ship preset in place of its ``[ship]``
+(:func:`smass_mj.manoeuvres.ships.in_place_of`): by default at the scenario ship's length
+and speed, so only the dynamics change. docs/evaluation.md has the metrics and the JSON
+schema.
 """
 
 from __future__ import annotations
@@ -63,6 +65,9 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ray-cpus", type=int, default=None, metavar="N",
                    help="with --ray and no --address: CPUs of the local instance (default: "
                         "this machine's)")
+    p.add_argument("--shield", action="store_true",
+                   help="put the safety filter between the policy and the ship: an unsafe "
+                        "rudder command is replaced by the closest safe one")
 
 
 def with_ship(scenarios: list[Scenario], name: str, scale: str) -> tuple[list[Scenario], str]:
@@ -130,7 +135,7 @@ def execute(scenarios: list[Scenario], counts: list[int], args: argparse.Namespa
         kwargs: dict[str, Any] = dict(
             episodes=counts, seed=args.seed, max_envs=args.max_envs,
             start_jitter=(0.0, 0.0) if args.no_jitter else None,
-            on_episode=lambda _: bar.advance(task))
+            on_episode=lambda _: bar.advance(task), shield=args.shield)
         if args.ray:
             from smass_mj.sweep.evaluation import run_on_ray
 

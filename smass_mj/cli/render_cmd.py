@@ -1,4 +1,4 @@
-"""``smass-mj render SCENARIO [--out FILE.mp4|FILE.gif|DIR] [--plot FILE.png] ...``.
+"""``smass-mj render SCENARIO [--out FILE.mp4|FILE.gif|DIR] [--plot FILE.png] [--shield] ...``.
 
 Runs one episode of SCENARIO with a policy (default: the bundled one for the scenario)
 to its end and writes its video (MuJoCo off-screen frames, headless) and/or the
@@ -43,6 +43,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--max-steps", type=int, metavar="N",
                    help="stop after N decisions (default: run the episode to its end)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--shield", action="store_true",
+                   help="put the safety filter between the policy and the ship")
     p.set_defaults(run=run)
 
 
@@ -93,6 +95,10 @@ def run(args: argparse.Namespace) -> int:
     from smass_mj.policies import load as load_policy
 
     policy, label = load_policy(args.policy, Path(args.scenario).stem, scripted_fallback=True)
+    if args.shield:
+        from smass_mj.evaluation.shielded import Shielded
+
+        policy = Shielded(policy)
     start = time.perf_counter()
     try:
         rec = run_episode(source, policy, policy_name=label, out=args.out, camera=args.camera,
@@ -103,8 +109,9 @@ def run(args: argparse.Namespace) -> int:
                          f"{gl.ADVICE}") from None
     elapsed = time.perf_counter() - start
     frames = rec.steps + 1
+    shielded = f", {rec.shield_interventions} shield interventions" if args.shield else ""
     print(f"{rec.scenario}: {rec.outcome} after {rec.time:.1f} s "
-          f"({frames - 1} steps, return {rec.episode_return:.2f}, policy {label})")
+          f"({frames - 1} steps, return {rec.episode_return:.2f}, policy {label}{shielded})")
     if args.out is not None:
         print(f"wrote {args.out} ({frames} frames {args.width}x{args.height}, {args.fps} fps, "
               f"camera {args.camera}) in {elapsed:.1f} s ({frames / elapsed:.1f} frames/s)")

@@ -25,19 +25,23 @@ from smass_mj.evaluation.runner import (
     plan,
     run_batch,
 )
+from smass_mj.evaluation.shielded import Shielded
 from smass_mj.scenarios import Scenario
 from smass_mj.sweep.cluster import connected
 
 
 def _task(jobs: list[tuple[Scenario, int]], policy: str | Actor, label: str, seed: int,
-          start_jitter: tuple[float, float] | None) -> list[EpisodeRecord]:
-    """One batch in a Ray worker: the policy loaded there, the episodes run as one engine."""
+          start_jitter: tuple[float, float] | None, shield: bool) -> list[EpisodeRecord]:
+    """One batch in a Ray worker: the policy loaded there (behind the safety filter with
+    ``shield``), the episodes run as one engine."""
     if isinstance(policy, str):
         from smass_mj.policies import load
 
         actor = load(policy, jobs[0][0].name)[0]
+        if shield:
+            actor = Shielded(actor)
     else:
-        actor = policy
+        actor = policy  # planned, so already behind the filter with shield
     return run_batch(jobs, actor, label, seed, start_jitter)
 
 
@@ -46,11 +50,13 @@ def run_on_ray(scenarios: Sequence[Scenario], policy: str | Path | Actor | None 
                start_jitter: tuple[float, float] | None = None,
                max_envs: int = DEFAULT_MAX_ENVS, address: str | None = None,
                cpus: int | None = None,
-               on_episode: Callable[[EpisodeRecord], None] | None = None) -> Evaluation:
+               on_episode: Callable[[EpisodeRecord], None] | None = None,
+               shield: bool = False) -> Evaluation:
     """:func:`smass_mj.evaluation.runner.run` with its batches as Ray tasks, on a local
     Ray instance of ``cpus`` CPUs (default: this machine's) or the cluster at
-    ``address``; the same records in the same order."""
-    actors, batches = plan(scenarios, policy, episodes, max_envs)
+    ``address``; the same records in the same order (``shield``: every policy behind the
+    safety filter)."""
+    actors, batches = plan(scenarios, policy, episodes, max_envs, shield)
     with connected(address, quiet=True, cpus=cpus) as ray:
         workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
         total = sum(len(jobs) for _, jobs in batches)
@@ -62,7 +68,8 @@ def run_on_ray(scenarios: Sequence[Scenario], policy: str | Path | Actor | None 
                 else actors[label]
             if isinstance(policy, str | Path):
                 spec = str(policy)
-            pending += [task.remote(jobs[k:k + size], spec, label, seed, start_jitter)
+            pending += [task.remote(jobs[k:k + size], spec, label, seed, start_jitter,
+                                    shield)
                         for k in range(0, len(jobs), size)]
         records: list[EpisodeRecord] = []
         while pending:
