@@ -170,6 +170,7 @@ class RewardParams:
     ship_proximity: float = 0.0  # per step, times (D_s - d_s) / D_s while d_s < D_s
     ship_distance: float = 1.0  # D_s (u, centre to centre to the nearest target ship)
     obstacle_rule: float = 1.0  # scale of the colregs term in an env without target ships
+    rudder_change: float = 0.0  # per step, times |executed rudder change| / rudder limit
 
 
 def field_names(cls: type) -> set[str]:

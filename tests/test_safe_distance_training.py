@@ -144,3 +144,19 @@ def test_a_target_ship_is_on_a_collision_course_with_the_route_through_the_passa
         v = ts.speed * np.array([math.cos(ts.heading), math.sin(ts.heading)])
         gaps = [np.hypot(*(np.array([ts.x, ts.y]) + t * v - route.at(t)[0])) for t in times]
         assert min(gaps) < 0.01  # they reach one point of the route at one time
+
+
+def test_rudder_change_costs_the_executed_rudder_move():
+    sc = replace(wall_ahead(RewardParams()), obstacles=())
+    env = ShipEnv(sc, start_jitter=(0, 0))
+    env.reset(seed=0)
+    *_, plain = env.step(4)
+    env = ShipEnv(replace(sc, reward=replace(RewardParams(), rudder_change=0.5)),
+                  start_jitter=(0, 0))
+    env.reset(seed=0)
+    *_, costed = env.step(4)
+    moved = abs(costed["rudder"])  # from amidships at the reset
+    assert moved > 0
+    limit = env.engine.params.ship.rudder_limit
+    assert costed["reward_terms"]["yaw"] == pytest.approx(
+        plain["reward_terms"]["yaw"] - 0.5 * moved / limit)

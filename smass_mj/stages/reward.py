@@ -16,6 +16,7 @@ paper (d = distance to the current target, u; yaw = |bearing error|, rad):
 default:
     goal_approach  progress * (d_prev - d)      (distance gained this step)
     yaw            heading * cos(bearing error)
+                   - rudder_change * |executed rudder change this step| / rudder limit
     target         +target per target reached, collision on a collision
     obstacle       -proximity * clip((S1 - nearest) / S1, 0, 1) - time
                    - clearance * clip((D - nearest) / D, 0, 1)
@@ -26,7 +27,9 @@ default:
 The safe-distance shaping (``clearance`` with D = ``clearance_distance``, a margin
 beyond S1 measured like S1 from the sensor point to the nearest surface;
 ``ship_proximity`` with D_s = ``ship_distance``, centre to centre to the nearest active
-target ship) and ``obstacle_rule`` are off unless a scenario's ``[reward]`` table sets
+target ship), ``obstacle_rule`` and ``rudder_change`` (a cost of moving the rudder, which
+damps the bang-bang chatter of a discrete policy; in the yaw column, the steering one)
+are off unless a scenario's ``[reward]`` table sets
 them (weights 0, scale 1), so the default preset's arithmetic is unchanged without them.
 Both are per-step costs that grow as the ship nears what it must keep clear of, like
 the obstacle-closeness penalty on rangefinder returns of Meyer et al. (2020, "Taming an
@@ -55,15 +58,18 @@ from smass_mj.state import State, record_type
 TERMS = ("goal_approach", "yaw", "target", "obstacle", "colregs")  # columns of episode.terms
 # The safe-distance shaping fields of RewardParams the kernel reads (one record).
 SHAPING = ("clearance", "clearance_distance", "ship_proximity", "ship_distance",
-           "obstacle_rule")
+           "obstacle_rule", "rudder_change")
 
 
 @lru_cache(maxsize=64)
-def shaping_weights(params: RewardParams) -> np.ndarray:
-    """``params``' :data:`SHAPING` fields as a (1,) record, built once per parameter set."""
-    w = np.zeros(1, record_type([(name, "f8") for name in SHAPING]))
+def shaping_weights(params: RewardParams, rudder_limit: float, dt: float) -> np.ndarray:
+    """``params``' :data:`SHAPING` fields as a (1,) record, with ``rudder_step``, the
+    rudder-change weight per rad/s of executed rudder rate (dt / rudder limit); built once
+    per parameter set."""
+    w = np.zeros(1, record_type([(name, "f8") for name in SHAPING + ("rudder_step",)]))
     for name in SHAPING:
         w[name] = float(getattr(params, name))
+    w["rudder_step"] = params.rudder_change * dt / rudder_limit
     return w
 
 
@@ -72,7 +78,8 @@ def reward(state: State, params: StepParams) -> np.ndarray:
     and ``goals.prev_distance`` becomes the current distance."""
     s = state
     out = np.empty(s.buffers.rows.shape[0])
-    _terms(params.options.reward == "paper", params.weights, shaping_weights(params.reward),
+    shaping = shaping_weights(params.reward, params.ship.rudder_limit, params.dt)
+    _terms(params.options.reward == "paper", params.weights, shaping,
            s.goals.records, s.sensing.records, s.episode.records, s.judgement.records,
            s.ships.records, s.encounters.records, params.sensor.range, out)
     return out
@@ -135,6 +142,8 @@ def _terms(paper: bool, weights: np.ndarray, shaping: np.ndarray, goals: np.ndar
                 obstacle -= penalty
             if sw.obstacle_rule != 1.0 and has_ships == 0.0:
                 colregs *= sw.obstacle_rule
+            if sw.rudder_change != 0.0:
+                heading -= sw.rudder_step * abs(ep.rudder_rate)
         ep.terms[0] = goal
         ep.terms[1] = heading
         ep.terms[2] = target
