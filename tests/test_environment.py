@@ -188,3 +188,22 @@ def test_bad_ranges_are_one_line_naming_the_field(text: str, message: str) -> No
     with pytest.raises(ScenarioError) as err:
         env(text, ranges=True)
     assert str(err.value).startswith(message)
+
+
+def test_velocity_obs_appends_the_velocity_over_ground_in_body_axes():
+    from smass_mj.envs import ShipEnv
+
+    plain = ShipEnv("env1", start_jitter=(0, 0))
+    env = ShipEnv("env1", start_jitter=(0, 0), velocity_obs=True)
+    assert env.observation_space.shape[0] == plain.observation_space.shape[0] + 2
+    obs, _ = env.reset(seed=0)
+    assert obs[-2:] == pytest.approx([1.0, 0.0], abs=1e-6)  # straight ahead, still water
+    np.testing.assert_array_equal(obs[:-2], plain.reset(seed=0)[0])
+    drift = ShipEnv("env3-current", start_jitter=(0, 0), velocity_obs=True)
+    obs, _ = drift.reset(seed=0)
+    e = drift.engine
+    psi = e.state.hulls.qpos[0, 0, 2]
+    vx, vy = e.observed_state.hulls.qvel[0, 0, :2]
+    sway = (math.sin(psi) * vx - math.cos(psi) * vy) / e.params.ship.speed
+    assert obs[-1] == pytest.approx(sway, abs=1e-6)
+    assert abs(sway) > 0.05  # the cross current sets the ship sideways

@@ -20,6 +20,11 @@ head-on, overtaking or give-way crossing; stand on in a stand-on crossing or whe
 overtaken), which the geometry alone no longer shows once a manoeuvre has changed it. A
 ship is present when it is within the radar range; the features read the encounters
 stage's state (:class:`smass_mj.state.Encounters`).
+
+With ``velocity_obs`` both presets end with the own ship's velocity over ground in body
+axes, [surge, sway] / own speed (sway positive to starboard), each clipped to
+[-VELOCITY_CLIP, VELOCITY_CLIP]: what satellite positioning and a compass give, and what
+shows the set of a current (in still water [about 1, about 0] on a straight course).
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from smass_mj.state import State, record_type
 D_SCALE = 10.0  # distance normalisation of the default preset (u)
 TCPA_SCALE = 30.0  # s
 SHIP_FEATURES = 11
+VELOCITY_CLIP = 2.0  # the velocity features' bound (own speeds)
 _STAND_ON = int(Encounter.CROSSING_STAND_ON)
 
 
@@ -51,6 +57,8 @@ def layout(options: EngineOptions, beams: int) -> list[tuple[str, int]]:
         parts = [("ranges", beams), ("rudder", 2), ("yaw_rate", 1), ("target", 3)]
     if options.target_ship_obs:
         parts.append(("target_ships", SHIP_FEATURES * options.target_ship_obs))
+    if options.velocity_obs:
+        parts.append(("velocity", 2))
     return parts
 
 
@@ -71,6 +79,9 @@ def spaces(params: StepParams, arena: tuple[float, float, float, float]
     if k:
         low = np.concatenate([low, np.tile([0, -1, -1, 0, -1, -1, 0, 0, -1, 0, 0], k)])
         high = np.concatenate([high, np.ones(SHIP_FEATURES * k)])
+    if params.options.velocity_obs:
+        low = np.concatenate([low, [-VELOCITY_CLIP, -VELOCITY_CLIP]])
+        high = np.concatenate([high, [VELOCITY_CLIP, VELOCITY_CLIP]])
     assert len(low) == sum(size for _, size in layout(params.options, nb))
     obs = gs.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
     if params.options.action == "discrete":
@@ -105,7 +116,26 @@ def observe(state: State, params: StepParams, space: gs.Box, scale: np.ndarray,
     if params.options.target_ship_obs:
         _ships(out, rows, col, params.options.target_ship_obs, s.hulls.qpos, s.hulls.qvel,
                s.ships.records, s.encounters.records, scale, space.low, space.high)
+    if params.options.velocity_obs:
+        _velocity(out, rows, s.hulls.qpos, s.hulls.qvel, scale, space.low, space.high)
     return out
+
+
+@njit(cache=True)
+def _velocity(out: np.ndarray, rows: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+              scale: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
+    """Env ``rows[k]``'s velocity over ground in body axes (surge, sway to starboard) per
+    own speed into the last two columns of ``out[k]``, clipped to [low, high]."""
+    inv_speed = 1.0 / scale[0].speed
+    col = out.shape[1] - 2
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        c, s = math.cos(qpos[i, 0, 2]), math.sin(qpos[i, 0, 2])
+        vx, vy = qvel[i, 0, 0], qvel[i, 0, 1]
+        surge = (c * vx + s * vy) * inv_speed
+        sway = (s * vx - c * vy) * inv_speed  # starboard (clockwise of the bow) positive
+        out[k, col] = min(max(surge, low[col]), high[col])
+        out[k, col + 1] = min(max(sway, low[col + 1]), high[col + 1])
 
 
 @njit(cache=True)

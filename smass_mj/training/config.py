@@ -45,6 +45,7 @@ ENV_OPTIONS: dict[str, tuple[str, ...] | type] = {
     "n_substeps": int,
     "timestep": float,
     "layout_pool": int,
+    "velocity_obs": bool,  # the velocity over ground in the observation
 }
 TOP_LEVEL_KEYS = {"algorithm": str, "scenario": str, "seed": int}
 TABLES = ("run", "env", "algo")
