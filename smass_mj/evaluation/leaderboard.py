@@ -120,6 +120,11 @@ METRICS: tuple[tuple[str, str, str, int, Callable[[list[EpisodeRecord]], float]]
      lambda rs: _median([r.min_clearance for r in rs])),
     ("inside_s1_rate", "episodes inside S1", "%", -1,
      lambda rs: _rate([r.min_clearance < r.layout.reward.safe_distance for r in rs])),
+    ("mean_time_inside_s1", "time inside S1 (s)", ".1f", -1,
+     lambda rs: _mean([r.time_inside_s1 for r in rs])),
+    ("min_ship_distance_ge_s1", "ship distance >= S1", "%", 1,
+     lambda rs: _rate([r.min_ship_distance >= r.safe_distance for r in rs
+                       if r.target_ships])),
     ("rudder_activity", "rudder activity (rad)", ".1f", -1,
      lambda rs: _mean([r.rudder_activity for r in rs])),
     ("colregs_compliance_rate", "COLREGs compliant", "%", 1,
