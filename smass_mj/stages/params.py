@@ -33,6 +33,21 @@ def reward_weights(params: RewardParams) -> np.ndarray:
     return w
 
 
+# The safe-distance shaping fields of RewardParams the reward kernel reads (one record).
+SHAPING = ("clearance", "clearance_distance", "ship_proximity", "ship_distance",
+           "obstacle_rule", "rudder_change")
+
+
+def shaping_weights(params: RewardParams, rudder_limit: float, dt: float) -> np.ndarray:
+    """``params``' :data:`SHAPING` fields as a (1,) record, with ``rudder_step``, the
+    rudder-change weight per rad/s of executed rudder rate (dt / rudder limit)."""
+    w = np.zeros(1, record_type([(name, "f8") for name in SHAPING + ("rudder_step",)]))
+    for name in SHAPING:
+        w[name] = float(getattr(params, name))
+    w["rudder_step"] = params.rudder_change * dt / rudder_limit
+    return w
+
+
 def encounter_gates(safe_distance: float) -> np.ndarray:
     """The encounters kernel's thresholds: the classifier's
     (:meth:`smass_mj.colregs.ColregsParams.gates`), then the judge's rudder tolerance (rad)
@@ -55,6 +70,7 @@ class StepParams:
         forward_beams: indices of the beams within +-45 deg of the bow.
         discrete_rudder: (5,) the discrete actions' rudder commands (rad).
         weights: (1,) record of the reward weights (:func:`reward_weights`).
+        shaping: (1,) record of the safe-distance shaping weights (:func:`shaping_weights`).
         moment_per_rad: the yaw moment per rad of executed rudder, -N_r K (T r' + r =
             -K delta with Izz r' = -N_r r + M).
         max_rudder_step: the steering gear's largest move in one physics step (rad).
@@ -77,6 +93,7 @@ class StepParams:
     forward_beams: np.ndarray
     discrete_rudder: np.ndarray
     weights: np.ndarray
+    shaping: np.ndarray
     moment_per_rad: float
     max_rudder_step: float
     autopilot_kp: float
@@ -96,7 +113,10 @@ class StepParams:
             dt=options.timestep * options.n_substeps, ships=ships,
             beam_bearings=bearings, beam_cos=np.cos(bearings), beam_sin=np.sin(bearings),
             forward_beams=forward, discrete_rudder=np.radians(np.asarray(DISCRETE_RUDDER_DEG)),
-            weights=reward_weights(reward), moment_per_rad=-gains.yaw_damping * ship.K,
+            weights=reward_weights(reward),
+            shaping=shaping_weights(reward, ship.rudder_limit,
+                                    options.timestep * options.n_substeps),
+            moment_per_rad=-gains.yaw_damping * ship.K,
             max_rudder_step=ship.rudder_rate * options.timestep,
             autopilot_kp=ship.T * AUTOPILOT_WN**2,
             autopilot_kd=max(2.0 * AUTOPILOT_WN * ship.T - 1.0, 0.0), own_body=own_body,

@@ -46,40 +46,20 @@ Whether the action complies is the encounters stage's judgement
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 from numba import njit
 
-from smass_mj.params import RewardParams
 from smass_mj.stages.params import StepParams
-from smass_mj.state import State, record_type
+from smass_mj.state import State
 
 TERMS = ("goal_approach", "yaw", "target", "obstacle", "colregs")  # columns of episode.terms
-# The safe-distance shaping fields of RewardParams the kernel reads (one record).
-SHAPING = ("clearance", "clearance_distance", "ship_proximity", "ship_distance",
-           "obstacle_rule", "rudder_change")
-
-
-@lru_cache(maxsize=64)
-def shaping_weights(params: RewardParams, rudder_limit: float, dt: float) -> np.ndarray:
-    """``params``' :data:`SHAPING` fields as a (1,) record, with ``rudder_step``, the
-    rudder-change weight per rad/s of executed rudder rate (dt / rudder limit); built once
-    per parameter set."""
-    w = np.zeros(1, record_type([(name, "f8") for name in SHAPING + ("rudder_step",)]))
-    for name in SHAPING:
-        w[name] = float(getattr(params, name))
-    w["rudder_step"] = params.rudder_change * dt / rudder_limit
-    return w
-
-
 def reward(state: State, params: StepParams) -> np.ndarray:
     """This step's reward of every env, (N,); its terms go to ``state.episode.terms``
     and ``goals.prev_distance`` becomes the current distance."""
     s = state
     out = np.empty(s.buffers.rows.shape[0])
-    shaping = shaping_weights(params.reward, params.ship.rudder_limit, params.dt)
-    _terms(params.options.reward == "paper", params.weights, shaping,
+    _terms(params.options.reward == "paper", params.weights, params.shaping,
            s.goals.records, s.sensing.records, s.episode.records, s.judgement.records,
            s.ships.records, s.encounters.records, params.sensor.range, out)
     return out
