@@ -8,6 +8,9 @@ policy's own command where the filter replaced it) and a clearance-over-time pan
 nearest rangefinder return against the safe distance S1, and the hull-to-hull distance to
 each target ship.
 
+:func:`robustness_figure` draws the robustness suite: success, collisions and clearance
+against each factor of the sea, every policy one line.
+
 :func:`training_figure` draws ``metrics.csv`` of a run directory: return, success /
 collision / timeout rates, actor and critic loss (and entropy, approx. KL when logged).
 Missing columns leave their panel with a note instead of failing.
@@ -380,3 +383,70 @@ def leaderboard_figure(rows: list[dict], suite: str, safe_distance: float = 0.5)
     fig.suptitle(f"leaderboard: {suite}", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+# --- robustness ----------------------------------------------------------------------
+
+ROBUSTNESS_PANELS = (("success_rate", "success (%)", 100.0),
+                     ("collision_rate", "collisions (%)", 100.0),
+                     ("min_clearance_median", "median min clearance (u)", 1.0))
+
+
+def _robustness_values(rows: list[dict], part: str, key: str, scale: float) -> np.ndarray:
+    """``key`` of each level's ``part`` (``all`` or ``worst``; level 0 has no worst
+    direction and takes its pooled value) times ``scale``, NaN where missing."""
+    out = []
+    for row in rows:
+        value = row.get(part, {}).get(key)
+        if value is None:
+            value = row["all"].get(key)
+        out.append(math.nan if value is None else scale * float(value))
+    return np.array(out)
+
+
+def robustness_figure(report: dict) -> Figure:
+    """The robustness suite (:mod:`smass_mj.evaluation.robustness_report`'s report): one
+    column per factor, rows success, collisions and median minimum clearance against the
+    factor's level; every policy one colour, pooled over the directions (solid) and the
+    worst direction for each metric (dashed)."""
+    factors = list(report["factors"])
+    fig = Figure(figsize=(3.3 * len(factors) + 0.8, 8.0))
+    axes = fig.subplots(len(ROBUSTNESS_PANELS), len(factors), squeeze=False, sharex="col")
+    for j, factor in enumerate(factors):
+        directed = bool(report["factors"][factor]["directions"])
+        for i, policy in enumerate(report["policies"]):
+            rows = report["results"][policy].get(factor, [])
+            x = np.array([row["level"] for row in rows], dtype=float)
+            for k, (key, _, scale) in enumerate(ROBUSTNESS_PANELS):
+                ax = axes[k, j]
+                ax.plot(x, _robustness_values(rows, "all", key, scale), marker="o", ms=3,
+                        color=f"C{i}", label=policy)
+                if directed:
+                    ax.plot(x, _robustness_values(rows, "worst", key, scale), ls="--", lw=1.0,
+                            color=f"C{i}", label=f"{policy}, worst direction")
+        s1 = report.get("safe_distance")
+        if s1 is not None:
+            axes[2, j].axhline(s1, color="#e8590c", ls=":", lw=1.0, label="S1")
+        unit = report["factors"][factor]["unit"]
+        axes[-1, j].set_xlabel(f"{factor} ({unit})")
+        axes[0, j].set_title(factor, fontsize=10)
+        axes[0, j].set_ylim(-3, 103)
+        axes[1, j].set_ylim(-3, 103)
+    for k, (_, label, _) in enumerate(ROBUSTNESS_PANELS):
+        axes[k, 0].set_ylabel(label)
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+    handles, labels = axes[2, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=8)
+    fig.suptitle(f"robustness: {len(report['scenarios'])} scenarios, {report['episodes']} "
+                 f"episodes per variant, seed {report['seed']}", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def save_robustness_plot(report: dict, path: Path) -> Path:
+    """Draw :func:`robustness_figure` of ``report`` to ``path`` (PNG)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    robustness_figure(report).savefig(path, dpi=120)
+    return path
