@@ -7,7 +7,8 @@ Suites (:mod:`smass_mj.evaluation.suites`): ``train`` (Env1, Env2), ``generaliza
 
 ``smass-mj suite robustness [--policies P,Q,...] [--factors current,wind,waves,noise]
 [--episodes N] [--seed S] [--json FILE] [--markdown FILE] [--figure PNG] [--shield]
-[--with-imazu]``: the generalization scenarios (with ``--with-imazu`` also Imazu 1-22)
+[--with-imazu] [--sweep FILE]``: the generalization scenarios (with ``--with-imazu`` also
+Imazu 1-22)
 swept over current, wind, sea state and sensor noise (:mod:`smass_mj.evaluation.robustness`),
 every policy on the same episodes; ``--policy P`` is ``--policies P``. Default policies:
 ``general`` and ``robust`` (each left out with a note while this install lacks it).
@@ -30,7 +31,7 @@ from smass_mj.cli.outputs import check_file
 from smass_mj.evaluation.suites import DEFAULT_LAYOUTS, SUITES, suite_scenarios
 
 ROBUSTNESS = "robustness"
-ROBUSTNESS_ONLY = ("policies", "factors", "figure", "with_imazu")
+ROBUSTNESS_ONLY = ("policies", "factors", "figure", "with_imazu", "sweep")
 
 
 def add_parser(sub: Any) -> None:
@@ -55,6 +56,9 @@ def add_parser(sub: Any) -> None:
                    help="write the figure: success, collisions and clearance per factor")
     g.add_argument("--with-imazu", action="store_true",
                    help="add Imazu 1-22 (their target ships feel the same sea)")
+    g.add_argument("--sweep", type=Path, metavar="FILE", default=None,
+                   help="the sweep's factors and levels (default: the bundled "
+                        "scenarios/data/robustness.toml)")
     p.set_defaults(run=run)
 
 
@@ -105,7 +109,7 @@ def run_robustness(args: argparse.Namespace) -> int:
     from smass_mj.evaluation.suites import suite_scenarios as scenarios_of
 
     policies, factors = robustness_options(args)
-    sweep = load_sweep()
+    sweep = load_sweep() if args.sweep is None else load_sweep(args.sweep)
     scenarios, notes = scenarios_of("generalization")
     if args.with_imazu:
         imazu, more = scenarios_of("imazu")
