@@ -29,6 +29,9 @@ METRICS = {"episodes": 0, "success_rate": -1, "collision_rate": 1, "timeout_rate
            "min_clearance": -1, "min_clearance_median": -1, "min_clearance_p5": -1,
            "inside_s1_rate": 1, "mean_time_inside_s1": 1, "mean_time_inside_s1_fraction": 1,
            "mean_time_to_goal": 1, "error_rate": 1}
+# the metrics of each plain scenario's share of a row (pooled over directions)
+SCENARIO_METRICS = ("episodes", "success_rate", "collision_rate", "timeout_rate",
+                    "min_clearance_median")
 
 
 def resolve_policies(names: Sequence[str]) -> tuple[dict[str, str | Path], list[str]]:
@@ -94,8 +97,10 @@ def _worst(by_direction: dict[str, dict[str, Any]]) -> tuple[str | None, dict[st
 
 def _factor_rows(sweep: Sweep, factor: str, variants: Sequence[Variant],
                  groups: dict[str, list[EpisodeRecord]]) -> list[dict[str, Any]]:
-    """One row per level of ``factor``: pooled (``all``), per direction, the worst."""
+    """One row per level of ``factor``: pooled (``all``), per direction, the worst, and
+    per plain scenario (pooled over directions)."""
     rows = []
+    plain = {v.scenario.name: v.plain for v in variants}
     base = [r for v in variants if v.factor is None for r in groups[v.scenario.name]]
     for level in sweep.factors[factor].levels:
         if level == 0.0:
@@ -111,9 +116,14 @@ def _factor_rows(sweep: Sweep, factor: str, variants: Sequence[Variant],
                     by_direction.setdefault(v.direction, []).extend(groups[v.scenario.name])
         directions = {d: metrics(rs) for d, rs in by_direction.items()}
         worst_direction, worst = _worst(directions)
+        by_scenario: dict[str, list[EpisodeRecord]] = {}
+        for r in pooled:
+            by_scenario.setdefault(plain[r.scenario], []).append(r)
         rows.append({"level": level, "label": level_label(factor, level),
                      "all": metrics(pooled), "directions": directions,
-                     "worst_direction": worst_direction, "worst": worst})
+                     "worst_direction": worst_direction, "worst": worst,
+                     "scenarios": {n: {k: m[k] for k in SCENARIO_METRICS}
+                                   for n, rs in by_scenario.items() for m in [metrics(rs)]}})
     return rows
 
 
