@@ -305,3 +305,14 @@ def test_bad_options_are_one_line_errors(capsys, argv, message) -> None:
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_the_leaderboard_takes_the_reduced_sweep(sweep) -> None:
+    from smass_mj.evaluation.leaderboard import EXTRA_SUITES, scenarios_of
+
+    assert "robustness" in EXTRA_SUITES
+    scenarios, _ = scenarios_of("robustness", 1)
+    names = [sc.name for sc in scenarios]
+    assert sweep.leaderboard == ("current", (0.0, 0.3))
+    assert len(names) == 8 * 5 and names[:2] == ["env3@base", "env3@current-0.30U-following"]
+    assert all(sc.environment.current.speed in (0.0, 0.15) for sc in scenarios)

@@ -6,7 +6,8 @@ evaluation runner (:func:`smass_mj.evaluation.runner.run`): the same scenarios, 
 episode seeds for every policy, start jitter on. Per (suite, policy) it reports the
 metrics of :data:`METRICS` and the policy's own decisions per second (the time spent in its
 ``act``, over the decisions it took; the engine's time is not counted), and what the policy
-may observe (:func:`observes`).
+may observe (:func:`observes`). ``robustness`` (:data:`EXTRA_SUITES`: the robustness
+suite's reduced sweep) runs only when it is named.
 """
 
 from __future__ import annotations
@@ -47,6 +48,18 @@ SUITES: dict[str, SuiteRun] = {s.name: s for s in (
     SuiteRun("random", episodes=1, layouts=20),
     SuiteRun("imazu", episodes=2),
 )}
+# Suites that run only when named (``--suites robustness``): the robustness suite's reduced
+# sweep (:func:`smass_mj.evaluation.robustness.leaderboard_scenarios`).
+EXTRA_SUITES: dict[str, SuiteRun] = {"robustness": SuiteRun("robustness", episodes=2)}
+
+
+def scenarios_of(suite: str, layouts: int) -> tuple[list[Any], list[str]]:
+    """A leaderboard suite's scenarios and notes on those this install lacks."""
+    if suite == "robustness":
+        from smass_mj.evaluation.robustness import leaderboard_scenarios
+
+        return leaderboard_scenarios()
+    return suite_scenarios(suite, layouts)
 
 
 class TimedActor:
@@ -155,18 +168,19 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
         PolicyError: an unknown policy.
         ScenarioError: an unknown suite.
     """
-    unknown = [s for s in suites if s not in SUITES]
+    known = {**SUITES, **EXTRA_SUITES}
+    unknown = [s for s in suites if s not in known]
     if unknown:
         raise PolicyError(f"unknown suite {unknown[0]!r} (leaderboard suites: "
-                          f"{', '.join(SUITES)})")
+                          f"{', '.join(known)})")
     names, notes = available(policies)
     actors = {name: load(name)[0] for name in names}
     rows: list[dict[str, Any]] = []
     for suite in suites:
-        plan = SUITES[suite]
+        plan = known[suite]
         count = plan.episodes if episodes is None else episodes
         layouts = plan.layouts if episodes is None else max(plan.layouts, episodes)
-        scenarios, skipped = suite_scenarios(suite, layouts)
+        scenarios, skipped = scenarios_of(suite, layouts)
         notes += [f"{suite}: {n}" for n in skipped]
         for name in names:
             if progress is not None:

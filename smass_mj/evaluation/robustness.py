@@ -338,7 +338,18 @@ def variants(sweep: Sweep, scenarios: Sequence[Scenario], factors: Sequence[str]
     return out
 
 
+def leaderboard_scenarios(sweep: Sweep | None = None) -> tuple[list[Scenario], list[str]]:
+    """The leaderboard's reduced sweep (the file's ``[leaderboard]``: one factor, a few of
+    its levels) of the generalization scenarios, and notes on those this install lacks."""
+    from smass_mj.evaluation.suites import suite_scenarios
+
+    sweep = sweep or load_sweep()
+    factor, levels = sweep.leaderboard
+    scenarios, notes = suite_scenarios("generalization")
+    return [v.scenario for v in variants(sweep, scenarios, [factor], {factor: levels})], notes
+
+
 __all__ = ["BASE", "DIRECTED", "FACTORS", "PEAK_PERIODS", "ROBUSTNESS_FILE", "UNITS", "Factor",
-           "Sweep", "Variant", "check_factors", "coming_from", "environment", "level_label",
-           "load_sweep", "parse_sweep", "pierson_moskowitz_peak_period", "route_bearing",
+           "Sweep", "Variant", "check_factors", "coming_from", "environment", "leaderboard_scenarios",
+           "level_label", "load_sweep", "parse_sweep", "pierson_moskowitz_peak_period", "route_bearing",
            "variant", "variants"]
