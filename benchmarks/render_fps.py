@@ -77,8 +77,9 @@ def main() -> None:
             rec = run_episode(args.scenario, ScriptedPolicy(), out=out, width=args.width,
                               height=args.height, progress=False)
             elapsed = time.perf_counter() - start
-            print(f"{args.scenario} whole episode to MP4 (chase): {len(rec.time)} frames, "
-                  f"{rec.outcome}, {elapsed:.1f} s ({len(rec.time) / elapsed:.1f} frames/s), "
+            frames = len(rec.trajectory.time) if rec.trajectory is not None else rec.steps + 1
+            print(f"{args.scenario} whole episode to MP4 (chase): {frames} frames, "
+                  f"{rec.outcome}, {elapsed:.1f} s ({frames / elapsed:.1f} frames/s), "
                   f"{out.stat().st_size / 1e6:.1f} MB")
 
 
