@@ -44,7 +44,7 @@ from typing import Any
 NUM_ENVS, NUM_STEPS, MINIBATCHES = 16, 128, 8
 
 
-NO_CHECKPOINTS = 10**9  # updates between checkpoints: none inside the run
+NO_CHECKPOINTS = 1_000_000  # updates between checkpoints (the largest allowed): none in the run
 
 
 def _ours(steps: int, epochs: int, checkpoint_every: int, q: Any) -> None:
