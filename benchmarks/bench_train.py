@@ -32,6 +32,7 @@ Stable-Baselines3 is a benchmark-only dependency (``pip install -e ".[bench]"``)
 from __future__ import annotations
 
 import argparse
+import queue
 import json
 import multiprocessing as mp
 import resource
@@ -134,7 +135,13 @@ def _measure(target: Any, *args: Any) -> tuple[float, float]:
     q = ctx.Queue()
     p = ctx.Process(target=target, args=(*args, q))
     p.start()
-    out = q.get()
+    while True:  # a process that dies puts nothing: stop instead of waiting forever
+        try:
+            out = q.get(timeout=5)
+            break
+        except queue.Empty:
+            if not p.is_alive():
+                raise SystemExit(f"{target.__name__} failed (exit code {p.exitcode})")
     p.join()
     return out
 
