@@ -32,9 +32,9 @@ Stable-Baselines3 is a benchmark-only dependency (``pip install -e ".[bench]"``)
 from __future__ import annotations
 
 import argparse
-import queue
 import json
 import multiprocessing as mp
+import queue
 import resource
 import statistics
 import tempfile
