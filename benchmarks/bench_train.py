@@ -141,7 +141,7 @@ def _measure(target: Any, *args: Any) -> tuple[float, float]:
             break
         except queue.Empty:
             if not p.is_alive():
-                raise SystemExit(f"{target.__name__} failed (exit code {p.exitcode})")
+                raise SystemExit(f"{target.__name__} failed (exit code {p.exitcode})") from None
     p.join()
     return out
 
