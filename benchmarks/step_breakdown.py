@@ -22,6 +22,7 @@ from smass_mj.stages.encounters import encounters
 from smass_mj.stages.physics import physics
 from smass_mj.stages.progress import progress
 from smass_mj.stages.reward import reward
+from smass_mj.stages.safety import safety
 from smass_mj.stages.sensing import sense
 from smass_mj.stages.termination import terminate
 from smass_mj.world import RAY_GROUPS
@@ -75,14 +76,18 @@ def step_parts(k: int, scenario: str = "open") -> dict[str, float]:
         t = tick("sensing (rays)", t)
         progress(s, p)
         t = tick("progress", t)
+        safety(s, p, e.safety)
+        t = tick("safety metrics", t)
         encounters(s, p)
         t = tick("encounters", t)
         r = reward(s, p)
         t = tick("reward", t)
-        terminate(s, r)
+        _, truncated = terminate(s, r)
         t = tick("termination", t)
-        e.observe()
+        obs = e.observe()
         t = tick("observation", t)
+        e.stability.check(obs, r, s.episode.time, truncated)
+        t = tick("stability check", t)
         e.info(0)
         tick("info dict", t)
         if s.episode.time[0] >= s.layout.time_limit[0] - 1e-9 or s.episode.collision[0]:
