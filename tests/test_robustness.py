@@ -308,9 +308,9 @@ def test_bad_options_are_one_line_errors(capsys, argv, message) -> None:
 
 
 def test_the_leaderboard_takes_the_reduced_sweep(sweep) -> None:
-    from smass_mj.evaluation.leaderboard import EXTRA_SUITES, scenarios_of
+    from smass_mj.evaluation.leaderboard import SUITES, scenarios_of
 
-    assert "robustness" in EXTRA_SUITES
+    assert "robustness" in SUITES
     scenarios, _ = scenarios_of("robustness", 1)
     names = [sc.name for sc in scenarios]
     assert sweep.leaderboard == ("current", (0.0, 0.3))

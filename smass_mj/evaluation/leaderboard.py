@@ -6,8 +6,9 @@ evaluation runner (:func:`smass_mj.evaluation.runner.run`): the same scenarios, 
 episode seeds for every policy, start jitter on. Per (suite, policy) it reports the
 metrics of :data:`METRICS` and the policy's own decisions per second (the time spent in its
 ``act``, over the decisions it took; the engine's time is not counted), and what the policy
-may observe (:func:`observes`). ``robustness`` (:data:`EXTRA_SUITES`: the robustness
-suite's reduced sweep) runs only when it is named.
+may observe (:func:`observes`). The ``robustness`` suite is the robustness suite's
+reduced sweep (:func:`smass_mj.evaluation.robustness.leaderboard_scenarios`: Env3-Env10
+in a current of 0 and 0.3 U from four directions relative to the route).
 """
 
 from __future__ import annotations
@@ -47,10 +48,8 @@ SUITES: dict[str, SuiteRun] = {s.name: s for s in (
     SuiteRun("generalization", episodes=5),
     SuiteRun("random", episodes=1, layouts=20),
     SuiteRun("imazu", episodes=2),
+    SuiteRun("robustness", episodes=2),
 )}
-# Suites that run only when named (``--suites robustness``): the robustness suite's reduced
-# sweep (:func:`smass_mj.evaluation.robustness.leaderboard_scenarios`).
-EXTRA_SUITES: dict[str, SuiteRun] = {"robustness": SuiteRun("robustness", episodes=2)}
 
 
 def scenarios_of(suite: str, layouts: int) -> tuple[list[Any], list[str]]:
@@ -173,16 +172,15 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
         PolicyError: an unknown policy.
         ScenarioError: an unknown suite.
     """
-    known = {**SUITES, **EXTRA_SUITES}
-    unknown = [s for s in suites if s not in known]
+    unknown = [s for s in suites if s not in SUITES]
     if unknown:
         raise PolicyError(f"unknown suite {unknown[0]!r} (leaderboard suites: "
-                          f"{', '.join(known)})")
+                          f"{', '.join(SUITES)})")
     names, notes = available(policies)
     actors = {name: load(name)[0] for name in names}
     rows: list[dict[str, Any]] = []
     for suite in suites:
-        plan = known[suite]
+        plan = SUITES[suite]
         count = plan.episodes if episodes is None else episodes
         layouts = plan.layouts if episodes is None else max(plan.layouts, episodes)
         scenarios, skipped = scenarios_of(suite, layouts)
