@@ -204,13 +204,12 @@ def test_variants_names_time_limits_and_noise(sweep, env3) -> None:
         check_factors(["current", "bogus"])
 
 
-def test_a_missing_bundled_policy_is_a_note() -> None:
+def test_a_missing_bundled_policy_is_a_note(monkeypatch, tmp_path) -> None:
     specs, notes = rr.resolve_policies(["scripted", "robust"])
-    assert specs["scripted"] == "scripted"
-    if bundled_path("robust").is_file():
-        assert specs["robust"] == bundled_path("robust")
-    else:
-        assert "robust" not in specs and "robust: not bundled" in notes[0]
+    assert specs == {"scripted": "scripted", "robust": "robust"} and not notes
+    monkeypatch.setattr(rr, "bundled_path", lambda name: tmp_path / f"{name}.safetensors")
+    specs, notes = rr.resolve_policies(["scripted", "robust"])
+    assert specs == {"scripted": "scripted"} and "robust: not bundled" in notes[0]
 
 
 # --- the command ----------------------------------------------------------------------------

@@ -23,7 +23,6 @@ from smass_mj.policies import BUNDLED, bundled_path
 FORMAT = "smass-mj-robustness"
 VERSION = 1
 DEFAULT_POLICIES = ("general", "robust")  # the bundled policies for these scenarios
-EXPECTED_BUNDLED = (*BUNDLED, "robust")  # names that are policy files of this package
 # the summary's keys each row of the report keeps, and which way each is worse
 METRICS = {"episodes": 0, "success_rate": -1, "collision_rate": 1, "timeout_rate": 1,
            "min_clearance": -1, "min_clearance_median": -1, "min_clearance_p5": -1,
@@ -36,16 +35,13 @@ SCENARIO_METRICS = ("episodes", "success_rate", "collision_rate", "timeout_rate"
 
 def resolve_policies(names: Sequence[str]) -> tuple[dict[str, str | Path], list[str]]:
     """``--policy`` values for the policies ``names`` and notes on the bundled ones this
-    install lacks (left out). A bundled name that :data:`~smass_mj.policies.BUNDLED` does
-    not list yet (``robust``) is passed as its file."""
+    install lacks (left out)."""
     specs: dict[str, str | Path] = {}
     notes: list[str] = []
     for name in dict.fromkeys(names):
         path = bundled_path(name)
-        if name in EXPECTED_BUNDLED and not path.is_file():
+        if name in BUNDLED and not path.is_file():
             notes.append(f"policy {name}: not bundled in this install ({path.name}), left out")
-        elif name not in BUNDLED and path.is_file():
-            specs[name] = path
         else:
             specs[name] = name
     return specs, notes

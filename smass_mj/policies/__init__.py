@@ -25,7 +25,7 @@ from smass_mj.episodes import Actor
 from smass_mj.errors import PolicyError
 from smass_mj.paths import POLICIES_DIR
 
-BUNDLED = ("env1", "env2", "general", "colregs")
+BUNDLED = ("env1", "env2", "general", "colregs", "robust")
 
 __all__ = ["BUNDLED", "Actor", "bundled_path", "default_name", "load"]
 
