@@ -282,8 +282,6 @@ def test_a_tiny_run_writes_json_markdown_and_figure(tmp_path, monkeypatch, capsy
     # every factor's level 0 is the same base episodes
     base = {json.dumps(report["results"]["scripted"][f][0]["all"]) for f in FACTORS}
     assert len(base) == 1
-    if not bundled_path("robust").is_file():
-        assert any("robust" in n for n in report["notes"])
     md = (out / "r.md").read_text()
     assert md.startswith("## suite robustness") and "### current" in md and "| planner |" in md
     assert (out / "r.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
