@@ -29,7 +29,6 @@ from smass_mj.evaluation.robustness import (
     variant,
     variants,
 )
-from smass_mj.policies import bundled_path
 from smass_mj.scenarios import load
 from smass_mj.tomlfile import read_toml
 
