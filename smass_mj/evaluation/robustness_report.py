@@ -22,7 +22,7 @@ from smass_mj.policies import BUNDLED, bundled_path
 
 FORMAT = "smass-mj-robustness"
 VERSION = 1
-DEFAULT_POLICIES = ("general", "robust")  # the bundled policies for these scenarios
+DEFAULT_POLICIES = BUNDLED  # every bundled policy, on one plot
 # the summary's keys each row of the report keeps, and which way each is worse
 METRICS = {"episodes": 0, "success_rate": -1, "collision_rate": 1, "timeout_rate": 1,
            "min_clearance": -1, "min_clearance_median": -1, "min_clearance_p5": -1,
