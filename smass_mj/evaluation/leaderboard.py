@@ -98,13 +98,18 @@ class TimedActor:
 
 
 def observes(actor: Actor) -> str:
-    """What ``actor`` may observe: ``rangefinder``, ``rangefinder + AIS`` (target ships'
-    states) or ``full map`` (the scenario's layout and own position)."""
+    """What ``actor`` may observe: ``rangefinder``, ``+ AIS`` (target ships' states),
+    ``+ velocity`` (its velocity over ground, ``velocity_obs``), or ``full map`` (the
+    scenario's layout and own position)."""
     declared = getattr(actor, "observes", None)
     if isinstance(declared, str):
         return declared
-    return ("rangefinder + AIS" if actor.env_kwargs.get("target_ship_obs", 0)
-            else "rangefinder")
+    parts = ["rangefinder"]
+    if actor.env_kwargs.get("target_ship_obs", 0):
+        parts.append("AIS")
+    if actor.env_kwargs.get("velocity_obs", False):
+        parts.append("velocity")
+    return " + ".join(parts)
 
 
 def _rate(flags: Sequence[bool]) -> float:
