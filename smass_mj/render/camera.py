@@ -31,7 +31,7 @@ CAMERA = "own_chase"  # the own hull's camera in assets/mjcf/ship.xml
 MAX_SIDE = 512  # largest camera image side (px)
 
 
-class ShipCamera:
+class ShipCamera(gl.OffscreenRenderer):
     """Images (n, height, width, 3) uint8 of an engine's envs from camera ``camera``."""
 
     def __init__(self, engine: Engine, width: int = 64, height: int = 64,
@@ -101,17 +101,3 @@ class ShipCamera:
             row, col = divmod(k, self.cols)
             # GL's rows run from the bottom: tile (row, col) is flipped on the way out
             out[k] = used[row * h:(row + 1) * h, col * w:(col + 1) * w][::-1]
-
-    def close(self) -> None:
-        """Free the GL resources; further renders raise."""
-        if self._con is not None:
-            self._ctx.make_current()
-            self._con.free()
-            self._con = None
-            self._ctx.free()
-
-    def __enter__(self) -> ShipCamera:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

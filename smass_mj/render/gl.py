@@ -26,7 +26,7 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import Any, Self
 
 from smass_mj.errors import SmassError
 
@@ -178,3 +178,25 @@ def create_context(width: int, height: int) -> Any:
         raise GLBackendError(f"MUJOCO_GL={backend}: cannot create an OpenGL context "
                              f"({failure}); install {pkgs}, or {ADVICE}")
     return ctx
+
+
+class OffscreenRenderer:
+    """The close and context-manager protocol of an object that holds an off-screen GL
+    context ``_ctx`` and a MuJoCo render context ``_con`` (None once freed)."""
+
+    _ctx: Any
+    _con: Any
+
+    def close(self) -> None:
+        """Free the GL resources; further renders raise."""
+        if self._con is not None:
+            self._ctx.make_current()
+            self._con.free()
+            self._con = None
+            self._ctx.free()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -61,7 +61,7 @@ def beam_colors(fraction: np.ndarray) -> np.ndarray:
     return np.where(f <= 1.0, mid, _BEAM_STOPS[1] + (_BEAM_STOPS[2] - _BEAM_STOPS[1]) * hi)
 
 
-class SceneRenderer:
+class SceneRenderer(gl.OffscreenRenderer):
     """Render frames of simulation ``env_index`` of ``engine``.
 
     Call :meth:`record` after every engine step (it appends the track point),
@@ -270,17 +270,3 @@ class SceneRenderer:
         if self.overlay:
             img = self._overlay.draw(img, self.engine, self.env_index, self.last_reward)
         return img
-
-    def close(self) -> None:
-        """Free the GL resources; further frames raise."""
-        if self._con is not None:
-            self._ctx.make_current()
-            self._con.free()
-            self._con = None
-            self._ctx.free()
-
-    def __enter__(self) -> SceneRenderer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
