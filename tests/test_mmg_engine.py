@@ -217,15 +217,27 @@ def test_a_physics_step_too_long_for_the_explicit_stage_is_refused():
         Engine(sc, 1, options=EngineOptions(timestep=0.2), seed=0)
 
 
-def test_the_sea_refuses_mmg_hulls_with_a_one_line_error(tmp_path):
-    text = Path("scenarios/env3-kvlcc2.toml").read_text()
-    bad = tmp_path / "kvlcc2-current.toml"
-    bad.write_text(text + "\n[environment.current]\nspeed = 0.1\ndirection_deg = 90.0\n")
-    with pytest.raises(ScenarioError, match="Nomoto hulls only"):
-        load(bad)
-    rough = load("env3-current")  # a Nomoto scenario with a sea, given an MMG hull
-    with pytest.raises(ScenarioError, match="Nomoto hulls only"):
-        Engine(replace(rough, ship=load("env3-kvlcc2").ship), 1)
+def test_an_mmg_hull_drifts_with_a_uniform_current_exactly():
+    """Rudder amidships: the track over ground is the still-water track plus current x t
+    (the MMG forces act on the velocity through the water)."""
+    from smass_mj.sea.params import CurrentParams
+
+    sc = replace(load("kvlcc2-open"), target_ships=())
+    c = np.array([0.03, -0.05])  # u/s
+    flow = CurrentParams(kind="uniform", speed=float(np.hypot(*c)),
+                         direction=float(np.arctan2(c[1], c[0])))
+    tracks = []
+    for scenario in (sc, replace(sc, environment=replace(sc.environment, current=flow))):
+        engine = Engine(scenario, 1, options=EngineOptions(start_jitter=(0.0, 0.0)), seed=0)
+        engine.reset(np.arange(1))
+        xy = []
+        for _ in range(40):
+            engine.step(np.array([2]))  # amidships
+            xy.append(engine.state.hulls.qpos[0, 0, :2].copy())
+        tracks.append((np.array(xy), engine.state.episode.time[0]))
+    (still, t), (drift, _) = tracks
+    times = np.arange(1, 41) * t / 40
+    np.testing.assert_allclose(drift - still, times[:, None] * c, atol=1e-9)
 
 
 def test_an_mmg_hull_takes_the_rudder_delay():
@@ -242,3 +254,22 @@ def test_an_mmg_hull_takes_the_rudder_delay():
         rudders.append(float(engine.state.hulls.rudder[0, 0]))
     assert rudders[0] > 0.0
     assert rudders[1] == 0.0  # the command has not reached the steering gear yet
+
+
+def test_a_beam_wind_sets_an_mmg_hull_to_leeward():
+    from smass_mj.sea.params import WindParams
+
+    sc = replace(load("kvlcc2-open"), target_ships=())
+    heading = sc.start_heading if sc.start_heading is not None else 0.0
+    beam = WindParams(speed=25.0, direction=heading + math.pi / 2)  # from the port beam
+    ends = []
+    for scenario in (sc, replace(sc, environment=replace(sc.environment, wind=beam))):
+        engine = Engine(scenario, 1, options=EngineOptions(start_jitter=(0.0, 0.0)), seed=0)
+        engine.reset(np.arange(1))
+        psi0 = engine.state.hulls.qpos[0, 0, 2]
+        for _ in range(30):
+            engine.step(np.array([2]))
+        ends.append(engine.state.hulls.qpos[0, 0, :2].copy())
+    set_ = ends[1] - ends[0]
+    starboard = np.array([math.sin(psi0), -math.cos(psi0)])
+    assert set_ @ starboard > 1e-3  # blown toward starboard, away from the wind

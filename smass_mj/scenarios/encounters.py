@@ -393,6 +393,5 @@ def parse_encounters(data: Mapping[str, Any], source: str,
         description=r.string("description", ""), tags=tuple(tags), source=source,
         environment=parse_environment_ranges(r.sub("environment")),
     )
-    gen.environment.check_ship(source, gen.ship)
     gen.check_limits()
     return gen

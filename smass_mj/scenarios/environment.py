@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from smass_mj.errors import ScenarioError
-from smass_mj.params import ShipParams
 from smass_mj.paths import SCENARIOS_DIR
 from smass_mj.scenarios.reader import Reader
 from smass_mj.sea.params import (
@@ -72,21 +71,6 @@ class EnvironmentRanges:
     @property
     def randomised(self) -> bool:
         return bool(self.ranges)
-
-    @property
-    def may_force(self) -> bool:
-        """Whether some episode may have current, wind or waves."""
-        return self.base.forcing_active or any(
-            t in FORCING_TABLES for t, *_ in self.ranges)
-
-    def check_ship(self, source: str, ship: ShipParams) -> None:
-        """Refuse current, wind and waves on an MMG hull: the sea's forces act through the
-        Nomoto hull's damping (:mod:`smass_mj.stages.sea_forcing`), which an MMG hull has
-        none of; its sensor noise and delays apply."""
-        if ship.mmg is not None and self.may_force:
-            raise ScenarioError(f"{source}: environment: current, wind and waves act on "
-                                "Nomoto hulls only, not on [ship] model = \"mmg\" (sensors "
-                                "and actuators apply to both)")
 
     def sample(self, rng: np.random.Generator | int | None = None) -> Environment:
         if not self.ranges:

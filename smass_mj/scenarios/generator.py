@@ -306,6 +306,5 @@ def parse_generator(data: Mapping[str, Any], source: str, default_name: str) -> 
         description=r.string("description", ""), tags=tuple(tags), source=source,
         environment=parse_environment_ranges(r.sub("environment")),
     )
-    gen.environment.check_ship(source, gen.ship)
     gen.check_limits()
     return gen

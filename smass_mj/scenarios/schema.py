@@ -31,7 +31,7 @@ from smass_mj.params import (
     with_overrides,
 )
 from smass_mj.scenarios import limits as lim
-from smass_mj.scenarios.environment import EnvironmentRanges, parse_environment
+from smass_mj.scenarios.environment import parse_environment
 from smass_mj.scenarios.mmg_ship import parse_mmg_ship
 from smass_mj.scenarios.reader import Reader
 from smass_mj.sea.params import Environment
@@ -307,7 +307,6 @@ def parse_scenario(data: Mapping[str, Any], source: str, default_name: str) -> S
         description=r.string("description", ""), tags=tuple(tags), source=source,
         environment=parse_environment(r.sub("environment")),
     )
-    EnvironmentRanges(sc.environment).check_ship(source, sc.ship)
     sc.check_limits()
     check_geometry(sc)
     return sc

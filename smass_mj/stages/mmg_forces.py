@@ -15,11 +15,16 @@ one ``mj_step`` for the single env). MMG hulls have no MJCF damping
 Each hull's propeller turns at ``rps_per_speed`` times its speed order (the surge
 set-point ``ctrl[..., 0]`` the engine and :mod:`smass_mj.traffic` write at reset, u/s),
 the self-propulsion revolutions of that speed; a parked or stopped target ship has
-none and stays at rest. Forces already in ``state.buffers.plan[:, k]`` (zero unless a
-stage before this one writes substep k's row) are added to substep k's.
+none and stays at rest. Forces already in ``state.buffers.plan[:, k]`` (the sea's wind
+and wave loads, or zero) are added to substep k's. In a current the hydrodynamic forces
+act on each hull's velocity through the water: the MMG accelerations are evaluated at
+the over-ground velocity minus the current at the hull (and the yaw rate minus the
+water's rotation), which in a uniform current is exact (the water's frame is inertial).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -31,17 +36,22 @@ from smass_mj.state import State
 
 
 def mmg_physics(state: State, params: StepParams, backend: Backend,
-                command: np.ndarray | None = None) -> None:
+                command: np.ndarray | None = None,
+                water: Callable[[int], np.ndarray | None] | None = None) -> None:
     """One decision of every MMG hull: ``n_substeps`` times the forces of the current
     state, then one MuJoCo substep; the contact counts go to ``state.buffers.contacts``.
     The steering gears act on ``command`` (N, H) rad (the hulls' own commands if None;
-    the sea stage passes the own ship's delayed one)."""
+    the sea stage passes the own ship's delayed one); ``water(k)`` gives substep k's
+    water velocity at every hull, (N, H, 3): current x, y (u/s, world) and the water's
+    rotation rate (rad/s), or None in still water."""
     h, b, f = state.hulls, state.buffers, params.mmg
     assert f is not None
+    still = np.zeros(h.qvel.shape)
     for k in range(params.options.n_substeps):
+        flow = water(k) if water is not None else None
         mmg_substep(f.coefficients, f.scalars, h.qpos, h.qvel, h.ctrl,
                     h.command if command is None else command, h.rudder,
-                    b.plan, k, b.substep_plan)
+                    b.plan, k, still if flow is None else flow, b.substep_plan)
         backend.advance(b.substep_plan, b.substep_contacts)
         b.contacts[:, k] = b.substep_contacts[:, 0]
 
@@ -49,7 +59,7 @@ def mmg_physics(state: State, params: StepParams, backend: Backend,
 @njit(cache=True)
 def mmg_substep(c: np.ndarray, scalars: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
                 ctrl: np.ndarray, command: np.ndarray, rudder: np.ndarray, plan: np.ndarray,
-                k: int, out: np.ndarray) -> None:
+                k: int, water: np.ndarray, out: np.ndarray) -> None:
     """Substep ``k``'s generalized forces of every hull of every simulation, in place.
 
     Args:
@@ -62,6 +72,8 @@ def mmg_substep(c: np.ndarray, scalars: np.ndarray, qpos: np.ndarray, qvel: np.n
             speed orders; command, rudder: (N, H) rudder command and executed angle (rad,
             starboard positive; ``rudder`` moves one substep here).
         plan: (N, S, 3 H) other forces of each substep; row k is added.
+        water: (N, H, 3) the water's velocity at each hull (x, y, u/s, world) and its
+            rotation rate (rad/s); the forces act on the velocity through the water.
         out: (N, 1, 3 H) the substep's generalized forces.
     """
     length_scale, time_scale, rps_per_speed = scalars[0], scalars[1], scalars[2]
@@ -74,9 +86,10 @@ def mmg_substep(c: np.ndarray, scalars: np.ndarray, qpos: np.ndarray, qvel: np.n
             mid = rudder[i, j] + 0.5 * move
             rudder[i, j] += move
             rps = max(ctrl[i, j, 0], 0.0) * rps_per_speed
-            ax, ay, ar = step_acceleration(c, vs, time_scale, acc_scale, qvel[i, j, 0],
-                                           qvel[i, j, 1], qvel[i, j, 2], qpos[i, j, 2], mid,
-                                           rps, h)
+            w = water[i, j]
+            ax, ay, ar = step_acceleration(c, vs, time_scale, acc_scale, qvel[i, j, 0] - w[0],
+                                           qvel[i, j, 1] - w[1], qvel[i, j, 2] - w[2],
+                                           qpos[i, j, 2], mid, rps, h)
             out[i, 0, 3 * j] = plan[i, k, 3 * j] + mass * ax
             out[i, 0, 3 * j + 1] = plan[i, k, 3 * j + 1] + mass * ay
             out[i, 0, 3 * j + 2] = plan[i, k, 3 * j + 2] + izz * ar

@@ -29,13 +29,17 @@ def physics(state: State, params: StepParams, backend: Backend,
     """One decision of every hull: the plan, then ``n_substeps`` MuJoCo steps; the
     contact counts after each substep go to ``state.buffers.contacts``. With ``sea``
     (:mod:`smass_mj.stages.sea`) the steering gears act on its (delayed) commands and
-    the plan gets current, wind and waves (Nomoto hulls only: the sea's forces act
-    through the Nomoto hull's damping, and :class:`~smass_mj.stages.sea.SeaStages`
-    refuses them for MMG hulls)."""
+    the plan gets current, wind and waves; an MMG hull's forces act on its velocity
+    through the water (:mod:`smass_mj.stages.mmg_forces`)."""
     h, b = state.hulls, state.buffers
     command = h.command if sea is None else sea.steering(h.command)
     if params.mmg is not None:
-        mmg_physics(state, params, backend, command)
+        if sea is None:
+            mmg_physics(state, params, backend, command)
+            return
+        b.plan[:] = 0.0  # the MMG stage adds its own forces to the sea's loads
+        sea.forces(state, b.plan)
+        mmg_physics(state, params, backend, command, lambda k: sea.water(state, k))
         return
     steer(command, h.rudder, params.max_rudder_step, params.moment_per_rad, b.plan)
     if sea is not None:

@@ -161,16 +161,14 @@ class SeaStages:
         self._rudder = np.zeros(n)
         self._speed = np.zeros((n, hulls - 1))
         self._no_reports = np.zeros((n, 0, 4))
+        self._water = np.zeros((n, hulls, 3))
 
     @classmethod
     def make(cls, sources: Sequence[ScenarioSource], state: State, params: StepParams
              ) -> SeaStages | None:
         """The stages for an engine of these sources; None when every env is still water
         with perfect sensors in every episode."""
-        ranges = [_ranges_of(s) for s in sources]
-        for source, r in zip(sources, ranges, strict=True):
-            r.check_ship(source.source, source.ship)
-        needs = SeaNeeds.of(ranges)
+        needs = SeaNeeds.of([_ranges_of(s) for s in sources])
         return cls(sources, state, params) if needs.forcing or needs.sensing else None
 
     # --- reset ---------------------------------------------------------------------------
@@ -247,6 +245,18 @@ class SeaStages:
         if f is None or not f.active:
             return
         f.add_to(plan, state.hulls.qpos, state.hulls.qvel, state.episode.time)
+
+    def water(self, state: State, k: int) -> np.ndarray | None:
+        """The water's velocity at every hull in the middle of physics substep ``k`` of
+        the decision, (N, H, 3): current x, y (u/s, world) and rotation rate (rad/s);
+        None when no env has a current (for the MMG force stage)."""
+        f = self.forcing
+        if f is None:
+            return None
+        t = state.episode.time + k * f.h
+        if not f.water(state.hulls.qpos, state.hulls.qvel, t, self._water):
+            return None
+        return self._water
 
     def measure(self, state: State, params: StepParams) -> None:
         """What the own ships measure of the state after the decision, into

@@ -119,7 +119,8 @@ class SeaForcing:
         self.nsim, self.hulls, self.h, self.n_substeps = nsim, hulls, timestep, n_substeps
         self.ship = ship
         self.gains = hull_gains(ship, timestep)
-        self.held_gain = held_force_gains(ship, timestep)
+        # an MMG hull integrates its forces explicitly, without MJCF damping: loads as given
+        self.held_gain = held_force_gains(ship, timestep) if ship.mmg is None else np.ones(3)
         self.current = CurrentBatch(nsim)
         self.wind = WindLoads(nsim)
         self.gusts = Gusts(nsim, timestep * n_substeps, gust_components)
@@ -132,6 +133,7 @@ class SeaForcing:
         self._held = np.zeros((n, 3))  # wind and drift, held over the decision
         self._flat = (np.zeros((n, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros(n))
         self._waves = np.zeros((n, n_substeps, 3))
+        self._flow = (np.zeros((n, 2)), np.zeros(n))  # the water at each hull
         self._active = np.zeros((3, nsim), dtype=bool)  # current, wind, waves per env
         self._last: list[Environment | None] = [None] * nsim  # what reset last set
         self._scales: list[FullScale | None] = [None] * nsim
@@ -191,6 +193,23 @@ class SeaForcing:
         t[env] = time
         self.current.sample(np.full(len(pos), env), pos, t, out, rate)
         return out, rate
+
+    def water(self, qpos: np.ndarray, qvel: np.ndarray, time: np.ndarray, out: np.ndarray
+              ) -> bool:
+        """The water's velocity at every hull into ``out`` (nsim, H, 3): the current (u/s,
+        world) and the water's rotation rate (rad/s), sampled at the hulls' positions
+        ``qpos`` advanced half a physics step with ``qvel`` (nsim, H, 3) and at the
+        simulations' ``time`` (nsim,) s plus half a step: the middle of the coming
+        physics step. False (``out`` untouched) when no simulation has a current."""
+        if not self._acting[0]:
+            return False
+        half = 0.5 * self.h
+        pos = (qpos[:, :, :2] + half * qvel[:, :, :2]).reshape(-1, 2)
+        flow, rate = self._flow
+        self.current.sample(self.env_of, pos, time + half, flow, rate)
+        out[:, :, :2] = flow.reshape(out.shape[0], out.shape[1], 2)
+        out[:, :, 2] = rate.reshape(out.shape[0], out.shape[1])
+        return True
 
     def plan(self, position: np.ndarray, heading: np.ndarray, velocity: np.ndarray,
              yaw_rate: np.ndarray, time: np.ndarray) -> np.ndarray:
