@@ -25,7 +25,7 @@ from smass_mj.episodes import Actor
 from smass_mj.errors import PolicyError
 from smass_mj.paths import POLICIES_DIR
 
-BUNDLED = ("env1", "env2", "general", "colregs", "robust")
+BUNDLED = ("env1", "env2", "general", "colregs", "robust", "colregs-safe")
 
 __all__ = ["BUNDLED", "Actor", "bundled_path", "default_name", "load"]
 
