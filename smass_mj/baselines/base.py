@@ -65,6 +65,18 @@ if TYPE_CHECKING:
 OWN_FEATURES = 6  # rudder, rudder rate, yaw rate, target distance, sin and cos of bearing
 
 
+def check_action_space(name: str, action: str, action_space: gym.Space) -> None:
+    """PolicyError unless ``action_space`` is the ``action`` preset's (``discrete``: the
+    five rudder commands; ``continuous``: one value) that baseline ``name`` acts in."""
+    if action == "discrete":
+        fits = isinstance(action_space, gym.spaces.Discrete) and action_space.n == 5
+    else:
+        fits = isinstance(action_space, gym.spaces.Box) and action_space.shape == (1,)
+    if not fits:
+        raise PolicyError(f"the {name} baseline acts in the {action} action space, the env "
+                          f"has {action_space}")
+
+
 @njit(cache=True)
 def duty(row: np.ndarray, beams: int, ships: int, radar: float,
          close_quarters: float) -> tuple[bool, bool]:
@@ -148,13 +160,7 @@ class SensingBaseline:
     def check_env(self, observation_space: gym.Space, action_space: gym.Space) -> None:
         """PolicyError unless the spaces are the default observation (any number of
         target ships) and this baseline's action space."""
-        if self.action == "discrete":
-            fits = isinstance(action_space, gym.spaces.Discrete) and action_space.n == 5
-        else:
-            fits = isinstance(action_space, gym.spaces.Box) and action_space.shape == (1,)
-        if not fits:
-            raise PolicyError(f"the {self.name} baseline acts in the {self.action} action "
-                              f"space, the env has {action_space}")
+        check_action_space(self.name, self.action, action_space)
         shape = getattr(observation_space, "shape", None) or (0,)
         extra = shape[0] - self.sensor.beams - OWN_FEATURES
         if len(shape) != 1 or extra < 0 or extra % SHIP_FEATURES:

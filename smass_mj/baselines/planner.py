@@ -48,6 +48,7 @@ import gymnasium as gym
 import numpy as np
 from numba import njit
 
+from smass_mj.baselines.base import check_action_space
 from smass_mj.baselines.heading import HeadingController, predict_track
 from smass_mj.baselines.params import BaselineParams, load_params
 from smass_mj.errors import PolicyError, ScenarioError
@@ -138,13 +139,7 @@ class PlannerPolicy:
 
     def check_env(self, observation_space: gym.Space, action_space: gym.Space) -> None:
         """PolicyError unless the action space is this baseline's."""
-        if self.action == "discrete":
-            fits = isinstance(action_space, gym.spaces.Discrete) and action_space.n == 5
-        else:
-            fits = isinstance(action_space, gym.spaces.Box) and action_space.shape == (1,)
-        if not fits:
-            raise PolicyError(f"the planner baseline acts in the {self.action} action space, "
-                              f"the env has {action_space}")
+        check_action_space("planner", self.action, action_space)
 
     def bind(self, engine: Engine) -> None:
         """Read scenarios, targets and own-ship state from ``engine`` from now on."""
