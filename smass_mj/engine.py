@@ -157,14 +157,12 @@ class Engine:
         """The state as the own ships measure it (noisy, held, delayed ranges, pose and
         target-ship reports; the true state with perfect sensors): what the observation
         and the safety filter read."""
-        if self.sea is None or self.sea.measured is None:
-            return self.state
-        return self.sea.measured
+        return self.state if self.sea is None else self.sea.observed(self.state)
 
     def observe(self, ids: np.ndarray | None = None) -> np.ndarray:
         """Observations of every env (or of envs ``ids``), (N, obs_dim) float32."""
-        s = self.state if self.sea is None else self.sea.observed(self.state)
-        return observation.observe(s, self.params, self.observation_space, self._scales, ids)
+        return observation.observe(self.observed_state, self.params, self.observation_space,
+                                   self._scales, ids)
 
     # --- reset ---------------------------------------------------------------------------
 

@@ -34,6 +34,8 @@ from smass_mj.mmg.scaling import step_acceleration
 from smass_mj.stages.params import StepParams
 from smass_mj.state import State
 
+_STILL_WATER = np.zeros((1, 1, 3))  # no current and no rotation at any hull
+
 
 def mmg_physics(state: State, params: StepParams, backend: Backend,
                 command: np.ndarray | None = None,
@@ -46,12 +48,11 @@ def mmg_physics(state: State, params: StepParams, backend: Backend,
     rotation rate (rad/s), or None in still water."""
     h, b, f = state.hulls, state.buffers, params.mmg
     assert f is not None
-    still = np.zeros(h.qvel.shape)
     for k in range(params.options.n_substeps):
         flow = water(k) if water is not None else None
         mmg_substep(f.coefficients, f.scalars, h.qpos, h.qvel, h.ctrl,
                     h.command if command is None else command, h.rudder,
-                    b.plan, k, still if flow is None else flow, b.substep_plan)
+                    b.plan, k, _STILL_WATER if flow is None else flow, b.substep_plan)
         backend.advance(b.substep_plan, b.substep_contacts)
         b.contacts[:, k] = b.substep_contacts[:, 0]
 
@@ -73,7 +74,8 @@ def mmg_substep(c: np.ndarray, scalars: np.ndarray, qpos: np.ndarray, qvel: np.n
             starboard positive; ``rudder`` moves one substep here).
         plan: (N, S, 3 H) other forces of each substep; row k is added.
         water: (N, H, 3) the water's velocity at each hull (x, y, u/s, world) and its
-            rotation rate (rad/s); the forces act on the velocity through the water.
+            rotation rate (rad/s), or (1, 1, 3) for every hull alike (:data:`_STILL_WATER`);
+            the forces act on the velocity through the water.
         out: (N, 1, 3 H) the substep's generalized forces.
     """
     length_scale, time_scale, rps_per_speed = scalars[0], scalars[1], scalars[2]
@@ -86,7 +88,7 @@ def mmg_substep(c: np.ndarray, scalars: np.ndarray, qpos: np.ndarray, qvel: np.n
             mid = rudder[i, j] + 0.5 * move
             rudder[i, j] += move
             rps = max(ctrl[i, j, 0], 0.0) * rps_per_speed
-            w = water[i, j]
+            w = water[min(i, water.shape[0] - 1), min(j, water.shape[1] - 1)]  # broadcast
             ax, ay, ar = step_acceleration(c, vs, time_scale, acc_scale, qvel[i, j, 0] - w[0],
                                            qvel[i, j, 1] - w[1], qvel[i, j, 2] - w[2],
                                            qpos[i, j, 2], mid, rps, h)
