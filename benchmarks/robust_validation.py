@@ -4,8 +4,8 @@
         [--episodes 2]
 
 Layouts 0..``layouts``-1 of each obstacle training generator (train-open, train-channel,
-train-walls, train-bays) from the validation seeds of ``benchmarks/safety_eval.py``
-(``SeedSequence([2**31 - 2, k], spawn_key=(2,))``: neither training pools nor the
+train-walls, train-bays) from the validation seeds
+(:func:`smass_mj.evaluation.suites.validation_layouts`: neither training pools nor the
 held-out suites use them), each in a uniform current of ``current`` x the ship's speed
 from four directions relative to the route (following, from starboard, head, from
 port), with the time limit divided by 1 - ``current``. Prints each policy's success,
@@ -18,14 +18,12 @@ import argparse
 import math
 from dataclasses import replace
 
-import numpy as np
-
 from smass_mj.evaluation.runner import run, summary
+from smass_mj.evaluation.suites import validation_layouts
 from smass_mj.scenarios import Scenario, load
 from smass_mj.sea.params import CurrentParams
 
 GENERATORS = ("train-open", "train-channel", "train-walls", "train-bays")
-VALIDATION_ENTROPY, VALIDATION_SPAWN_KEY = 2**31 - 2, (2,)  # as benchmarks/safety_eval.py
 DIRECTIONS = {"following": 0.0, "starboard": 90.0, "head": 180.0, "port": 270.0}  # flows to,
 # CCW from the route's bearing: following flows along the route, "starboard" sets to port
 
@@ -34,15 +32,12 @@ def variants(current: float, layouts: int) -> list[Scenario]:
     """The validation layouts, each in the current from every direction."""
     out = []
     for source in GENERATORS:
-        gen = load(source)
-        for k in range(layouts):
-            sc = gen.sample(np.random.SeedSequence([VALIDATION_ENTROPY, k],
-                                                   spawn_key=VALIDATION_SPAWN_KEY))
+        for sc in validation_layouts(load(source), layouts):
             route = math.atan2(sc.targets[0].y - sc.start_y, sc.targets[0].x - sc.start_x)
             for tag, rel in DIRECTIONS.items():
                 flow = CurrentParams(kind="uniform", speed=current * sc.ship.speed,
                                      direction=route + math.radians(rel))
-                out.append(replace(sc, name=f"{source}-v{k:02d}-{tag}",
+                out.append(replace(sc, name=f"{sc.name}-{tag}",
                                    environment=replace(sc.environment, current=flow),
                                    time_limit=sc.time_limit / max(1.0 - current, 0.5)))
     return out

@@ -45,7 +45,6 @@ import json
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -53,7 +52,7 @@ import numpy as np
 from smass_mj.engine import Engine
 from smass_mj.episodes import Actor, EpisodeRecord, Recorder, prepare, run_episodes
 from smass_mj.evaluation.runner import DEFAULT_MAX_ENVS, episode_seed
-from smass_mj.evaluation.suites import IMAZU, suite_scenarios
+from smass_mj.evaluation.suites import IMAZU, suite_scenarios, validation_layouts
 from smass_mj.options import engine_options
 from smass_mj.policies import load
 from smass_mj.scenarios import Scenario
@@ -64,7 +63,6 @@ LOW = 0.25  # the issue's "far too close" clearance (u)
 SUITES = ("generalization", "random", "imazu", "env9")
 VALIDATION = ("train-open", "train-channel", "train-walls", "train-bays", "train-encounters",
               "train-traffic")
-VALIDATION_ENTROPY, VALIDATION_SPAWN_KEY = 2**31 - 2, (2,)
 
 
 def suite_jobs(name: str) -> tuple[list[Scenario], int]:
@@ -81,10 +79,7 @@ def suite_jobs(name: str) -> tuple[list[Scenario], int]:
         sources = VALIDATION if name == "validation" else tuple(name[11:].split("+"))
         out = []
         for source in sources:
-            gen = load_scenario(source)
-            out += [replace(gen.sample(np.random.SeedSequence(
-                [VALIDATION_ENTROPY, k], spawn_key=VALIDATION_SPAWN_KEY)),
-                name=f"{source}-v{k:02d}") for k in range(20)]
+            out += validation_layouts(load_scenario(source), 20)
         return out, 1
     raise SystemExit(f"unknown suite {name!r} (suites: {', '.join(SUITES)}, validation, "
                      "validation:GEN+GEN)")

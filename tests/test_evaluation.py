@@ -14,7 +14,7 @@ from smass_mj.cli import main
 from smass_mj.engine import LayoutPool
 from smass_mj.envs import ShipEnv
 from smass_mj.evaluation import COMPLIANCE_THRESHOLD, report, run, suite_scenarios
-from smass_mj.evaluation.suites import SUITES, held_out_layouts
+from smass_mj.evaluation.suites import SUITES, held_out_layouts, validation_layouts
 from smass_mj.scenarios import load
 
 RECORD_KEYS = {"scenario", "time_to_goal", "path_length", "path_length_ratio",
@@ -111,6 +111,21 @@ def test_colregs_compliance_follows_the_judge():
     assert port.colregs_fraction < COMPLIANCE_THRESHOLD and port.colregs_compliant is False
     env3 = run([load("env3")], Constant(2), seed=0).records[0]
     assert env3.colregs_compliant is None and "colregs_compliant" not in env3.as_dict()
+
+
+def test_validation_layouts_are_neither_training_nor_held_out_ones():
+    generator = load("train-open")
+    validation = validation_layouts(generator, 3)
+    assert [sc.name for sc in validation] == ["train-open-v00", "train-open-v01",
+                                              "train-open-v02"]
+    layouts = {sc.obstacles for sc in validation}
+    assert len(layouts) == 3
+    assert not layouts & {sc.obstacles for sc in held_out_layouts(generator, 3)}
+    pool = LayoutPool(generator, size=3, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        pool.draw(rng)
+    assert not {sc.obstacles for sc in pool.layouts.values()} & layouts
 
 
 def test_random_suite_layouts_are_held_out():

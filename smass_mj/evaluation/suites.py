@@ -16,6 +16,10 @@ Held-out layouts: layout k of a generator is ``sample(SeedSequence([2**31 - 1, k
 spawn_key=(1,)))``. Training draws its layouts from :class:`~smass_mj.engine.LayoutPool`,
 slot k of a pool with seed s being ``sample(SeedSequence([s, k]))`` (empty spawn key), so
 no held-out seed sequence equals a training one, whatever the training seed.
+
+Validation layouts, for choosing between training runs without the evaluation scenarios:
+layout k of a generator is ``sample(SeedSequence([2**31 - 2, k], spawn_key=(2,)))``,
+distinct from both (:func:`validation_layouts`).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from smass_mj.scenarios import Scenario, ScenarioSource, load
 
 HELD_OUT_ENTROPY = 2**31 - 1
 HELD_OUT_SPAWN_KEY = (1,)
+VALIDATION_ENTROPY = 2**31 - 2
+VALIDATION_SPAWN_KEY = (2,)
 DEFAULT_LAYOUTS = 20  # random layouts of the ``random`` suite
 IMAZU = tuple(f"imazu{i:02d}" for i in range(1, 23))
 
@@ -58,6 +64,13 @@ def held_out_layouts(generator: ScenarioSource, n: int) -> list[Scenario]:
     held-out seeds, named ``<name>-<k>``."""
     return [replace(generator.sample(np.random.SeedSequence(
         [HELD_OUT_ENTROPY, k], spawn_key=HELD_OUT_SPAWN_KEY)), name=f"{generator.name}-{k:03d}")
+        for k in range(n)]
+
+
+def validation_layouts(generator: ScenarioSource, n: int) -> list[Scenario]:
+    """Layouts 0..n-1 of a generator from the validation seeds, named ``<name>-v<k>``."""
+    return [replace(generator.sample(np.random.SeedSequence(
+        [VALIDATION_ENTROPY, k], spawn_key=VALIDATION_SPAWN_KEY)), name=f"{generator.name}-v{k:02d}")
         for k in range(n)]
 
 
