@@ -184,13 +184,20 @@ def test_flags_are_bits():
     assert REPLACED & NO_SAFE == 0
 
 
-def test_the_filter_reads_what_the_noisy_sensors_measure():
+def test_the_filter_reads_what_the_noisy_sensors_measure(monkeypatch):
+    import smass_mj.engine as engine_module
+
+    seen = []
+
+    def recording(state, params, sh, actions):
+        seen.append(state)
+        return shield(state, params, sh, actions)
+
+    monkeypatch.setattr(engine_module, "shield", recording)
     e = Engine("env3-current", 2, options=engine_options(shield=True), seed=1)
-    assert e.observed_state is e.sea.measured  # noisy sensors: not the true state
     for _ in range(20):
         e.step(np.full(2, 2))
-    measured, true = e.observed_state.sensing.ranges, e.state.sensing.ranges
-    assert not np.array_equal(measured, true)
-    assert np.all(np.isfinite(e.state.episode.shield_interventions))
+    assert seen and all(state is e.sea.measured for state in seen)  # not the true state
+    assert not np.array_equal(e.observed_state.sensing.ranges, e.state.sensing.ranges)
     still = Engine("env1", 1, seed=0)
     assert still.observed_state is still.state  # perfect sensors: the truth
