@@ -207,6 +207,7 @@ class RewardParams:
     ship_distance: float = 1.0  # D_s (u, centre to centre to the nearest target ship)
     obstacle_rule: float = 1.0  # scale of the colregs term in an env without target ships
     rudder_change: float = 0.0  # per step, times |executed rudder change| / rudder limit
+    shield_intervention: float = 0.0  # per decision the safety filter replaced (shield on)
 
 
 def field_names(cls: type) -> set[str]:

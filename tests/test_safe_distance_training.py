@@ -160,3 +160,26 @@ def test_rudder_change_costs_the_executed_rudder_move():
     limit = env.engine.params.ship.rudder_limit
     assert costed["reward_terms"]["yaw"] == pytest.approx(
         plain["reward_terms"]["yaw"] - 0.5 * moved / limit)
+
+
+def test_shield_intervention_costs_each_replaced_decision():
+    """With the filter on, a decision it replaces costs ``shield_intervention`` in the
+    obstacle term; a decision it keeps costs nothing; without the filter the weight is
+    inert."""
+    def terms(weight: float, shield: bool, action: int) -> tuple[dict, bool]:
+        sc = replace(wall_ahead(replace(RewardParams(), shield_intervention=weight)),
+                     obstacles=(Cylinder(1.4, 0.0, 0.4),))  # surface 1.0 u ahead
+        env = ShipEnv(sc, start_jitter=(0, 0), shield=shield)
+        env.reset(seed=0)
+        *_, info = env.step(action)
+        return info["reward_terms"], bool(info["shielded"])
+
+    plain, replaced = terms(0.0, True, 2)  # holding course is unsafe
+    costed, replaced_again = terms(0.7, True, 2)
+    assert replaced and replaced_again
+    assert costed["obstacle"] == pytest.approx(plain["obstacle"] - 0.7)
+    assert costed["yaw"] == plain["yaw"] and costed["target"] == plain["target"]
+    kept, changed = terms(0.7, True, 4)  # hard to starboard: already safe
+    assert not changed
+    assert kept["obstacle"] == terms(0.0, True, 4)[0]["obstacle"]
+    assert terms(0.7, False, 2)[0] == terms(0.0, False, 2)[0]  # no filter: no cost

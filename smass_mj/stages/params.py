@@ -35,7 +35,7 @@ def reward_weights(params: RewardParams) -> np.ndarray:
 
 # The safe-distance shaping fields of RewardParams the reward kernel reads (one record).
 SHAPING = ("clearance", "clearance_distance", "ship_proximity", "ship_distance",
-           "obstacle_rule", "rudder_change")
+           "obstacle_rule", "rudder_change", "shield_intervention")
 
 
 def shaping_weights(params: RewardParams, rudder_limit: float, dt: float) -> np.ndarray:

@@ -21,8 +21,15 @@ default:
     obstacle       -proximity * clip((S1 - nearest) / S1, 0, 1) - time
                    - clearance * clip((D - nearest) / D, 0, 1)
                    - ship_proximity * clip((D_s - d_ship) / D_s, 0, 1)
+                   - shield_intervention if the safety filter replaced this decision
     colregs        +-colregs while an encounter lasts (compliant / violation), times
                    obstacle_rule in an env without target ships (the obstacle rule)
+
+``shield_intervention`` is a cost of every decision the safety filter
+(:mod:`smass_mj.stages.shield`, an engine made with ``shield=True``) replaced: trained
+with the filter on, the policy is told which of its commands the filter judged unsafe
+instead of learning it only from collisions (the penalised shield of Alshiekh et al.
+2018, "Safe reinforcement learning via shielding", AAAI; zero without the filter).
 
 The safe-distance shaping (``clearance`` with D = ``clearance_distance``, a margin
 beyond S1 measured like S1 from the sensor point to the nearest surface;
@@ -124,6 +131,8 @@ def _terms(paper: bool, weights: np.ndarray, shaping: np.ndarray, goals: np.ndar
                 colregs *= sw.obstacle_rule
             if sw.rudder_change != 0.0:
                 heading -= sw.rudder_step * abs(ep.rudder_rate)
+            if sw.shield_intervention != 0.0 and ep.shielded:
+                obstacle -= sw.shield_intervention
         ep.terms[0] = goal
         ep.terms[1] = heading
         ep.terms[2] = target
