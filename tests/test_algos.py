@@ -525,6 +525,7 @@ def test_config_overrides_and_round_trip(tmp_path: Path) -> None:
             "env.rudder_rate=inf",
             "start_jitter=0,2.5",
             "env.target_ship_obs=3",
+            "env.shield=true",
         ],
     )
     assert config.algo.learning_rate == 1e-3 and config.run.total_steps == 10_000
@@ -534,7 +535,7 @@ def test_config_overrides_and_round_trip(tmp_path: Path) -> None:
         and config.algo.num_envs == 2
     )
     assert config.env["rudder_rate"] == math.inf and config.env["start_jitter"] == [0.0, 2.5]
-    assert config.env["target_ship_obs"] == 3
+    assert config.env["target_ship_obs"] == 3 and config.env["shield"] is True
     path = tmp_path / "config.toml"
     path.write_text(config.to_toml())
     again = load_config(path)

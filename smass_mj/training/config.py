@@ -46,6 +46,7 @@ ENV_OPTIONS: dict[str, tuple[str, ...] | type] = {
     "timestep": float,
     "layout_pool": int,
     "velocity_obs": bool,  # the velocity over ground in the observation
+    "shield": bool,  # the safety filter replaces unsafe commands (smass_mj.stages.shield)
 }
 TOP_LEVEL_KEYS = {"algorithm": str, "scenario": str, "seed": int}
 TABLES = ("run", "env", "algo")
