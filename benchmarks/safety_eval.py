@@ -12,7 +12,7 @@ the episodes are those of ``smass-mj suite ...`` with the same counts):
 | ``random`` | 50 held-out ``random`` layouts | 1 each (``smass-mj suite random --layouts 50``) |
 | ``imazu`` | Imazu 1-22 | 5 each (``smass-mj suite imazu --episodes 5``) |
 | ``env9`` | env9-colregs | 10 |
-| ``validation`` | 20 layouts of each training generator (``train-*``) from seeds that neither training nor the held-out suites use | 1 each |
+| ``validation`` | 20 (``--validation-layouts``) layouts of each training generator (``train-*``) from seeds that neither training nor the held-out suites use | 1 each |
 
 ``validation`` is for choosing between training runs without looking at the evaluation
 scenarios: its layouts are ``sample(SeedSequence([2**31 - 2, k], spawn_key=(2,)))``,
@@ -65,8 +65,9 @@ VALIDATION = ("train-open", "train-channel", "train-walls", "train-bays", "train
               "train-traffic")
 
 
-def suite_jobs(name: str) -> tuple[list[Scenario], int]:
-    """The scenarios of a suite and the episodes per scenario."""
+def suite_jobs(name: str, layouts: int = 20) -> tuple[list[Scenario], int]:
+    """The scenarios of a suite and the episodes per scenario (``layouts``: validation
+    layouts per generator)."""
     if name == "generalization":
         return suite_scenarios("generalization")[0], 20
     if name == "random":
@@ -79,7 +80,7 @@ def suite_jobs(name: str) -> tuple[list[Scenario], int]:
         sources = VALIDATION if name == "validation" else tuple(name[11:].split("+"))
         out = []
         for source in sources:
-            out += validation_layouts(load_scenario(source), 20)
+            out += validation_layouts(load_scenario(source), layouts)
         return out, 1
     raise SystemExit(f"unknown suite {name!r} (suites: {', '.join(SUITES)}, validation, "
                      "validation:GEN+GEN)")
@@ -140,9 +141,9 @@ def run_group(jobs: Sequence[tuple[Scenario, int]], actor: Actor, label: str,
     return [(recorder.records[i], hooks.extra[i]) for i in range(n)]
 
 
-def run_suite(name: str, policy: str | None, seed: int) -> list[dict[str, Any]]:
+def run_suite(name: str, policy: str | None, seed: int, layouts: int = 20) -> list[dict[str, Any]]:
     """Every episode of suite ``name`` as a dict (the record plus the safety figures)."""
-    scenarios, episodes = suite_jobs(name)
+    scenarios, episodes = suite_jobs(name, layouts)
     groups: dict[tuple[Any, ...], tuple[Actor, list[tuple[Scenario, int]]]] = {}
     for sc in scenarios:
         actor, label = load(policy, sc.name)
@@ -230,10 +231,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=None)
     ap.add_argument("--markdown", default=None)
     ap.add_argument("--quiet", action="store_true", help="no failure list")
+    ap.add_argument("--validation-layouts", type=int, default=20,
+                    help="layouts per generator of a validation suite (default 20)")
     args = ap.parse_args(argv)
     results: dict[str, dict[str, Any]] = {}
     for name in args.suites.split(","):
-        rows = run_suite(name, args.policy, args.seed)
+        rows = run_suite(name, args.policy, args.seed, args.validation_layouts)
         results[name] = {"summary": summarise(rows), "failures": failures(rows), "runs": rows}
         s = results[name]["summary"]
         print(f"{name}: " + ", ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"

@@ -63,6 +63,8 @@ class ShieldParams:
             comes at most this much sooner than the best one's (s).
         continuous_alternatives_deg: rudder angles tried for a continuous action besides
             the policy's own (deg, starboard positive).
+        drift_gain: gain of the drift observer (:func:`smass_mj.safety.drift.observe`;
+            0: the filter assumes still water).
     """
 
     horizon: float
@@ -75,6 +77,7 @@ class ShieldParams:
     emergency_hold: float
     policy_hold: float
     continuous_alternatives_deg: tuple[float, ...]
+    drift_gain: float
 
     def continuous_alternatives(self) -> np.ndarray:
         """The alternatives in rad."""
@@ -94,7 +97,7 @@ _DOMAIN_BOUNDS = {name: (0.1, 20.0) for name in ("ahead", "astern", "starboard",
 _SHIELD_BOUNDS = {"horizon": (0.2, 30.0), "ship_horizon": (0.2, 30.0), "margin": (0.0, 1.0), "ship_margin": (0.0, 2.0),
                   "join_distance": (0.0, 5.0), "silhouette": (0.0, 1.0),
                   "ais_tolerance": (0.0, 1.0), "emergency_hold": (0.0, 10.0),
-                  "policy_hold": (0.0, 10.0)}
+                  "policy_hold": (0.0, 10.0), "drift_gain": (0.0, 1.0)}
 
 
 def _number(path: Path, table: str, key: str, value: Any, low: float, high: float) -> float:

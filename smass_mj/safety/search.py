@@ -32,7 +32,7 @@ from numba import njit
 
 from smass_mj.safety.hulls import axis_ends, point_segment, segment_segment
 from smass_mj.safety.observed import AIS_SIZE, ais_tracks, surfaces
-from smass_mj.safety.tracks import PSI, STATE_SIZE, X, Y, advance, own_state
+from smass_mj.safety.tracks import PSI, STATE_SIZE, VX, VY, X, Y, advance, own_state
 
 KEPT, REPLACED, NO_SAFE = 0, 1, 2  # flags of a decision (NO_SAFE may be set with REPLACED)
 
@@ -218,6 +218,8 @@ def shield_batch(proposed: np.ndarray, candidates: np.ndarray, continuations: np
             continue
         _within_reach(x, y, segs, n_segs, fastest, h, near, dist, counts)
         own_state(i, qpos, qvel, rudder, s0)
+        s0[VX] -= drift[i, 0]  # through the water; the drift carries the hull on
+        s0[VY] -= drift[i, 1]
         p = proposed[i]
         last = plan[i]
         best, plan[i] = _best(s0, p, continuations, commit, steps, model, coeffs, drift[i],

@@ -15,7 +15,9 @@ What it reads: the own ship's state (position, heading, velocity, yaw rate, exec
 rudder), the rangefinder's ranges and the target ships' AIS-like states (position,
 heading, velocity); never the scenario's obstacles. The own ship's track model is
 :func:`smass_mj.safety.tracks.track_model` of the engine's ship; ``Shield.drift`` (N, 2)
-is the water's drift it assumes (u/s, world frame; zero: no current estimate yet).
+is the water's drift it assumes (u/s, world frame), estimated from the measured track by
+the drift observer (:mod:`smass_mj.safety.drift`; ``drift_gain`` in
+``scenarios/data/safety.toml``, 0: still water).
 
 Engines made with ``EngineOptions(shield=True)`` call it in every step;
 :class:`smass_mj.envs.ShieldWrapper` calls it for an env made without.
@@ -31,10 +33,11 @@ import numpy as np
 from numba import njit
 
 from smass_mj.options import CONTINUOUS_RUDDER_DEG
+from smass_mj.safety.drift import observe, remember
 from smass_mj.safety.hulls import capsule
 from smass_mj.safety.params import ShieldParams
 from smass_mj.safety.search import NO_SAFE, REPLACED, shield_batch
-from smass_mj.safety.tracks import TrackModel, track_model
+from smass_mj.safety.tracks import STATE_SIZE, TrackModel, track_model
 from smass_mj.stages.command import rudder_commands
 from smass_mj.stages.params import StepParams
 from smass_mj.state import State
@@ -55,6 +58,9 @@ class Shield:
         geo: the hull capsule's half-length and radius, the margins (u), the prediction
             steps toward surfaces (:mod:`smass_mj.safety.search`).
         drift: (N, 2) the water's drift each env's prediction assumes (u/s).
+        last, last_command: (N, STATE_SIZE) and (N,) the last decision's measured state
+            (velocity through the water) and applied command (rad), which the drift
+            observer replays.
         choice, flags: (N,) the last decision's applied candidate (-1: the proposed one)
             and flags (:mod:`smass_mj.safety.search`).
     """
@@ -69,6 +75,8 @@ class Shield:
     policy_hold: float
     geo: np.ndarray
     drift: np.ndarray
+    last: np.ndarray
+    last_command: np.ndarray
     choice: np.ndarray
     flags: np.ndarray
     discrete: bool
@@ -87,7 +95,8 @@ class Shield:
                    max(round(shield.ship_horizon / h), static), o.n_substeps,
                    shield.emergency_hold / h, shield.policy_hold / h,
                    np.array([half, radius, shield.margin, shield.ship_margin, static]),
-                   np.zeros((n, 2)), np.full(n, -1, dtype=np.int64),
+                   np.zeros((n, 2)), np.zeros((n, STATE_SIZE)), np.zeros(n),
+                   np.full(n, -1, dtype=np.int64),
                    np.zeros(n, dtype=np.int64), discrete)
 
 
@@ -97,6 +106,10 @@ def shield(state: State, params: StepParams, sh: Shield, actions: Any) -> Any:
     s = state
     n = s.buffers.rows.shape[0]
     proposed = rudder_commands(actions, params, n)
+    gain = sh.params.drift_gain
+    if gain > 0.0:
+        observe(s.hulls.qpos, s.episode.steps, sh.last, sh.last_command, sh.model.code,
+                sh.model.coeffs, sh.commit, gain, params.ship.speed, sh.drift)
     shield_batch(proposed, sh.candidates, sh.continuations, s.hulls.qpos, s.hulls.qvel,
                  s.hulls.rudder, s.sensing.ranges, params.beam_cos, params.beam_sin,
                  params.sensor.range, s.ships.active, sh.drift, sh.model.code,
@@ -104,8 +117,15 @@ def shield(state: State, params: StepParams, sh: Shield, actions: Any) -> Any:
                  sh.params.silhouette, sh.params.ais_tolerance, params.ship.speed,
                  s.episode.shield_plan, s.episode.shield_engaged, sh.hold, sh.policy_hold,
                  sh.choice, sh.flags)
-    if not _record(proposed, params.ship.rudder_limit, sh.choice, sh.flags,
-                   s.episode.records):
+    replaced = _record(proposed, params.ship.rudder_limit, sh.choice, sh.flags,
+                       s.episode.records)
+    if gain > 0.0:
+        applied = np.clip(proposed, -params.ship.rudder_limit, params.ship.rudder_limit)
+        chosen = sh.choice >= 0
+        applied[chosen] = sh.candidates[sh.choice[chosen]]
+        remember(s.hulls.qpos, s.hulls.qvel, s.hulls.rudder, sh.drift, applied, sh.last,
+                 sh.last_command)
+    if not replaced:
         return actions
     rows = np.flatnonzero(sh.choice >= 0)
     if sh.discrete:
