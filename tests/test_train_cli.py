@@ -36,3 +36,23 @@ def test_tiny_run_writes_a_run_directory_and_eval_json(tmp_path, capsys):
                  "--eval-episodes", "0"]) == 0
     rows = (out / "metrics.csv").read_text().splitlines()
     assert [int(r.split(",")[0]) for r in rows[1:]] == [2048, 4096]
+
+
+def test_resume_with_the_filter_in_the_loop(tmp_path):
+    """``--resume DIR --set env.shield=true`` trains on with the safety filter and records
+    it, so a later resume keeps it (the cost of its interventions:
+    tests/test_safe_distance_training.py)."""
+    from smass_mj.training.config import load_config
+
+    out = tmp_path / "run"
+    assert main(["train", "train-walls", "--steps", "2048", "--out", str(out), "--quiet",
+                 "--eval-episodes", "0"]) == 0
+    assert "shield" not in load_config(out / "config.toml").env
+    assert main(["train", "--resume", str(out), "--steps", "4096", "--quiet",
+                 "--eval-episodes", "0", "--set", "env.shield=true"]) == 0
+    assert load_config(out / "config.toml").env["shield"] is True
+    assert main(["train", "--resume", str(out), "--steps", "6144", "--quiet",
+                 "--eval-episodes", "0"]) == 0
+    rows = (out / "metrics.csv").read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows[1:]] == [2048, 4096, 6144]
+    assert load_config(out / "config.toml").env["shield"] is True
