@@ -462,6 +462,22 @@ def test_policy_export_and_load(tmp_path: Path) -> None:
         from_file.check_env(paper_env.single_observation_space, paper_env.single_action_space)
 
 
+def test_a_policy_trained_with_the_filter_runs_without_it(tmp_path: Path) -> None:
+    """``env.shield`` is the training run's, not the policy's: the exported file does not
+    carry it, and a file or checkpoint that does loads without it."""
+    run = train(tmp_path, "ppo-gae", 512, FAST_PPO)
+    saved = ckpt.load_checkpoint(run / "checkpoint.pt")
+    saved["env_kwargs"]["shield"] = True  # as a run with env.shield = true stores it
+    ckpt.save_checkpoint(run / "checkpoint.pt", saved)
+    out = export_policy(run / "checkpoint.pt", tmp_path / "p.safetensors")
+    from safetensors import safe_open
+
+    with safe_open(str(out), "pt") as f:
+        assert "shield" not in json.loads(f.metadata()["smass_mj"])["env_kwargs"]
+    for source in (out, run / "checkpoint.pt"):
+        assert "shield" not in load_policy(source).env_kwargs
+
+
 def test_bad_policy_files(tmp_path: Path) -> None:
     garbage = tmp_path / "garbage.safetensors"
     garbage.write_bytes(b"garbage12345678")

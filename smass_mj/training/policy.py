@@ -56,7 +56,7 @@ class Policy:
         self.algorithm: str = meta["algorithm"]
         self.obs_dim: int = int(meta["obs_dim"])
         self.action_space: dict[str, Any] = meta["action_space"]
-        self.env_kwargs: dict[str, Any] = dict(meta.get("env_kwargs", {}))
+        self.env_kwargs: dict[str, Any] = runtime_env_kwargs(meta.get("env_kwargs", {}))
         self.scenario: str | None = meta.get("scenario")
         self.head: str = arch["head"]
         try:
@@ -117,6 +117,18 @@ class Policy:
         return result[0] if single else result
 
 
+# Options of a training run's envs that are not the policy's: the safety filter in the loop
+# (``env.shield``) is the evaluator's choice (``--shield``), so a policy trained with it
+# runs without it unless asked.
+TRAINING_ONLY_OPTIONS = ("shield",)
+
+
+def runtime_env_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The env options a policy needs to run: its training run's, without
+    :data:`TRAINING_ONLY_OPTIONS`."""
+    return {k: v for k, v in dict(kwargs).items() if k not in TRAINING_ONLY_OPTIONS}
+
+
 def policy_from_checkpoint(data: dict[str, Any]) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
     """The (metadata, tensors) of the policy stored in a loaded checkpoint."""
     pol = data["policy"]
@@ -127,7 +139,7 @@ def policy_from_checkpoint(data: dict[str, Any]) -> tuple[dict[str, Any], dict[s
         "algorithm": data["algorithm"],
         "obs_dim": data["obs_dim"],
         "action_space": data["action_space"],
-        "env_kwargs": data["env_kwargs"],
+        "env_kwargs": runtime_env_kwargs(data["env_kwargs"]),
         "scenario": data["scenario"],
         "arch": pol["arch"],
         "obs_norm": {
