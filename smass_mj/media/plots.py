@@ -438,8 +438,9 @@ def robustness_figure(report: dict) -> Figure:
         ax.grid(alpha=0.3)
     handles, labels = axes[2, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=8)
+    shield = ", with the safety filter" if report.get("shield") else ""
     fig.suptitle(f"robustness: {len(report['scenarios'])} scenarios, {report['episodes']} "
-                 f"episodes per variant, seed {report['seed']}", fontsize=10)
+                 f"episodes per variant, seed {report['seed']}{shield}", fontsize=10)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
