@@ -1,6 +1,6 @@
 """The safety filter's cost: per decision, and the vector env's throughput with it on.
 
-Two measurements (docs/performance.md, "The safety filter"):
+Three measurements (docs/performance.md, "The safety filter"):
 
 1. **Throughput, paired.** For each configuration the vector env is built twice in one
    process, without and with ``shield=True``, and both are stepped alternately in chunks
@@ -12,6 +12,8 @@ Two measurements (docs/performance.md, "The safety filter"):
    within reach: no rollout), states met while stepping random layouts (typical), and a
    ship 1.0 u from a wall heading at it (no command safe: every candidate and
    continuation predicted to the horizon).
+3. **The drift observer** (``smass_mj.safety.drift``): its two kernels alone, per
+   decision of all envs, at N = 1, 64 and 256.
 
     python benchmarks/shield_cost.py [--rounds 5] [--chunk 0.25] [--json FILE]
 """
@@ -29,6 +31,7 @@ import numpy as np
 from smass_mj.engine import Engine
 from smass_mj.envs import make_vec
 from smass_mj.options import engine_options
+from smass_mj.safety.drift import observe, remember
 from smass_mj.stages.sensing import sense
 from smass_mj.stages.shield import shield
 
@@ -113,6 +116,35 @@ def per_decision(repeats: int) -> dict:
     return out
 
 
+def _observer_call(engine: Engine) -> None:
+    """One decision of the drift observer's two kernels for every env of ``engine``."""
+    s, sh, p = engine.state, engine.shield, engine.params
+    observe(s.hulls.qpos, s.episode.steps, sh.last, sh.last_command, sh.model.code,
+            sh.model.coeffs, sh.commit, sh.params.drift_gain, p.ship.speed, sh.drift)
+    remember(s.hulls.qpos, s.hulls.qvel, s.hulls.rudder, sh.drift,
+             np.zeros(engine.num_envs), p.ship.rudder_limit, sh.candidates, sh.choice,
+             sh.last, sh.last_command)
+
+
+def observer_cost(repeats: int) -> dict:
+    """The drift observer's two kernels alone (us per decision, all envs), median over 5
+    blocks, on states of random layouts after 10 sticky random decisions."""
+    out = {}
+    for n in (1, 64, 256):
+        engine = Engine("random", n, options=engine_options(shield=True), seed=1)
+        for a in sticky_actions(n, 10, seed=3):
+            engine.step(a)
+        _observer_call(engine)  # compiled
+        blocks = []
+        for _ in range(5):
+            start = time.perf_counter()
+            for _ in range(repeats):
+                _observer_call(engine)
+            blocks.append((time.perf_counter() - start) / repeats * 1e6)
+        out[f"N={n}"] = statistics.median(blocks)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=5)
@@ -120,10 +152,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=200, help="shield calls per block")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
-    result = {"per_decision_us": per_decision(args.repeats), "throughput": [
+    result = {"per_decision_us": per_decision(args.repeats),
+              "drift_observer_us": observer_cost(args.repeats), "throughput": [
         throughput(sc, n, kw, args.rounds, args.chunk) for sc, n, kw in CONFIGS]}
     print("| shield stage, one decision | us per env |\n| --- | --- |")
     for k, v in result["per_decision_us"].items():
+        print(f"| {k} | {v:.1f} |")
+    print("\n| drift observer, one decision | us (all envs) |\n| --- | --- |")
+    for k, v in result["drift_observer_us"].items():
         print(f"| {k} | {v:.1f} |")
     print("\n| vector env | N | off (steps/s) | on (steps/s) | on / off (paired rounds) |\n"
           "| --- | --- | --- | --- | --- |")

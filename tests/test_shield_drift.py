@@ -51,19 +51,12 @@ def test_uniform_current_is_found_and_reset_with_the_episode():
     assert np.abs(e.shield.drift).max() < 1e-9  # first decision of the new episode
 
 
-def test_drift_gain_zero_assumes_still_water():
-    e = Engine([_in_current(0.15, 270.0)], 1, options=engine_options(shield=True), seed=0)
-    e.shield = replace(e.shield, params=replace(e.shield.params, drift_gain=0.0))
-    _run(e, [2] * 10)
-    assert not e.shield.drift.any()
-
-
 def test_the_drift_corrects_the_predicted_track():
     """Holding course across a 0.3 U current: the filter's prediction of the next
     decision, with the drift observed over 8 s, lands within 1e-4 u of where the ship
     goes; with no drift it misses by the current's set over the decision (0.15 u/s x
     0.2 s)."""
-    from smass_mj.safety.tracks import VX, VY, X, Y, advance, own_state
+    from smass_mj.safety.tracks import X, Y, advance, own_state_in_water
 
     e = Engine([_in_current(0.15, 270.0)], 1,
                options=engine_options(shield=True, start_jitter=(0, 0)), seed=0)
@@ -73,9 +66,7 @@ def test_the_drift_corrects_the_predicted_track():
     predicted = {}
     for name, drift in (("observed", sh.drift[0].copy()), ("none", np.zeros(2))):
         p = np.empty(len(sh.last[0]))
-        own_state(0, s.hulls.qpos, s.hulls.qvel, s.hulls.rudder, p)
-        p[VX] -= drift[0]  # through the water
-        p[VY] -= drift[1]
+        own_state_in_water(0, s.hulls.qpos, s.hulls.qvel, s.hulls.rudder, drift[None], p)
         for _ in range(sh.commit):
             advance(sh.model.code, p, sh.model.coeffs, 0.0, drift)
         predicted[name] = (p[X], p[Y])

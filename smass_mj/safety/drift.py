@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from smass_mj.safety.tracks import STATE_SIZE, VX, VY, X, Y, advance, own_state
+from smass_mj.safety.tracks import STATE_SIZE, X, Y, advance, own_state_in_water
 
 
 @njit(cache=True)
@@ -52,14 +52,15 @@ def observe(qpos: np.ndarray, steps: np.ndarray, last: np.ndarray, command: np.n
 
 @njit(cache=True)
 def remember(qpos: np.ndarray, qvel: np.ndarray, rudder: np.ndarray, drift: np.ndarray,
-             applied: np.ndarray, last: np.ndarray, command: np.ndarray) -> None:
-    """Store each env's state now (its velocity through the water: measured over the
-    ground minus the drift) and the command it is given, for the next :func:`observe`."""
+             proposed: np.ndarray, limit: float, candidates: np.ndarray, choice: np.ndarray,
+             last: np.ndarray, command: np.ndarray) -> None:
+    """Store each env's state now (its velocity through the water) and the command it is
+    given, for the next :func:`observe`: candidate ``choice[i]`` of the filter, or the
+    ``proposed`` one (rad) within the rudder ``limit`` where ``choice[i]`` is -1."""
     for i in range(qpos.shape[0]):
-        own_state(i, qpos, qvel, rudder, last[i])
-        last[i, VX] -= drift[i, 0]
-        last[i, VY] -= drift[i, 1]
-        command[i] = applied[i]
+        own_state_in_water(i, qpos, qvel, rudder, drift, last[i])
+        command[i] = (min(max(proposed[i], -limit), limit) if choice[i] < 0
+                      else candidates[choice[i]])
 
 
 __all__ = ["observe", "remember"]

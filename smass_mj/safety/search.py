@@ -32,7 +32,7 @@ from numba import njit
 
 from smass_mj.safety.hulls import axis_ends, point_segment, segment_segment
 from smass_mj.safety.observed import AIS_SIZE, ais_tracks, surfaces
-from smass_mj.safety.tracks import PSI, STATE_SIZE, VX, VY, X, Y, advance, own_state
+from smass_mj.safety.tracks import PSI, STATE_SIZE, X, Y, advance, own_state_in_water
 
 KEPT, REPLACED, NO_SAFE = 0, 1, 2  # flags of a decision (NO_SAFE may be set with REPLACED)
 
@@ -217,9 +217,7 @@ def shield_batch(proposed: np.ndarray, candidates: np.ndarray, continuations: np
         if n_segs == 0 and n_ais == 0:
             continue
         _within_reach(x, y, segs, n_segs, fastest, h, near, dist, counts)
-        own_state(i, qpos, qvel, rudder, s0)
-        s0[VX] -= drift[i, 0]  # through the water; the drift carries the hull on
-        s0[VY] -= drift[i, 1]
+        own_state_in_water(i, qpos, qvel, rudder, drift, s0)
         p = proposed[i]
         last = plan[i]
         best, plan[i] = _best(s0, p, continuations, commit, steps, model, coeffs, drift[i],

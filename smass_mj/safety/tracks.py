@@ -109,5 +109,16 @@ def own_state(i: int, qpos: np.ndarray, qvel: np.ndarray, rudder: np.ndarray,
     s[DELTA] = rudder[i, 0]
 
 
+@njit(cache=True)
+def own_state_in_water(i: int, qpos: np.ndarray, qvel: np.ndarray, rudder: np.ndarray,
+                       drift: np.ndarray, s: np.ndarray) -> None:
+    """:func:`own_state` with the velocity through the water: the measured velocity over
+    the ground minus env i's ``drift`` (N, 2) u/s, which :func:`advance` adds back."""
+    own_state(i, qpos, qvel, rudder, s)
+    s[VX] -= drift[i, 0]
+    s[VY] -= drift[i, 1]
+
+
 __all__ = ["DELTA", "MODELS", "NOMOTO", "PSI", "R", "STATE_SIZE", "TrackModel", "VX", "VY",
-           "X", "Y", "advance", "nomoto_model", "own_state", "track_model"]
+           "X", "Y", "advance", "nomoto_model", "own_state", "own_state_in_water",
+           "track_model"]

@@ -120,11 +120,8 @@ def shield(state: State, params: StepParams, sh: Shield, actions: Any) -> Any:
     replaced = _record(proposed, params.ship.rudder_limit, sh.choice, sh.flags,
                        s.episode.records)
     if gain > 0.0:
-        applied = np.clip(proposed, -params.ship.rudder_limit, params.ship.rudder_limit)
-        chosen = sh.choice >= 0
-        applied[chosen] = sh.candidates[sh.choice[chosen]]
-        remember(s.hulls.qpos, s.hulls.qvel, s.hulls.rudder, sh.drift, applied, sh.last,
-                 sh.last_command)
+        remember(s.hulls.qpos, s.hulls.qvel, s.hulls.rudder, sh.drift, proposed,
+                 params.ship.rudder_limit, sh.candidates, sh.choice, sh.last, sh.last_command)
     if not replaced:
         return actions
     rows = np.flatnonzero(sh.choice >= 0)
