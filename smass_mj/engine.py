@@ -204,6 +204,7 @@ class Engine:
         s.hulls.rudder[ids] = 0.0
         s.hulls.command[ids] = 0.0
         s.judgement.fresh[ids] = True
+        s.episode.shield_choice[ids] = -1  # no decision replaced yet
         # no mj_forward: the rays compute the kinematics they need, and the next physics
         # step computes everything from the state written above
         sense(s, self.params, self.backend, ids)

@@ -85,6 +85,10 @@ FIELDS: tuple[Field, ...] = (
           lambda s: s.episode.shielded),
     Field("shield_interventions", "Decisions of the episode whose command the safety "
           "filter replaced.", lambda s: s.episode.shield_interventions),
+    Field("shield_choice", "The safety filter's replacement of the last decision: the "
+          "action index for a discrete env (its candidates are the action table), the "
+          "candidate's index otherwise; -1 where it kept the policy's command.",
+          lambda s: s.episode.shield_choice),
 )
 # Fields of engines with target-ship slots (after the encounter fields).
 SHIP_FIELDS: tuple[Field, ...] = (

@@ -184,6 +184,9 @@ class Episode(Group):
             (rad; its search's continuation).
         shield_engaged: (N,) the filter replaced the last decision's command or found none
             safe.
+        shield_choice: (N,) the index of the candidate command the filter applied at the
+            last decision (a discrete env's action index, since its candidates are the
+            action table); -1 where it kept the policy's command.
     """
 
     time: np.ndarray
@@ -212,6 +215,7 @@ class Episode(Group):
     shield_no_safe: np.ndarray
     shield_plan: np.ndarray
     shield_engaged: np.ndarray
+    shield_choice: np.ndarray
 
     @classmethod
     def record_spec(cls, *, terms: int) -> list[tuple[Any, ...]]:
@@ -224,7 +228,8 @@ class Episode(Group):
                 ("min_ship_clearance", "f8"), ("ship_domain_time", "f8"),
                 ("min_domain_ratio", "f8"), ("shielded", "?"), ("shield_proposed", "f8"),
                 ("shield_interventions", "i8"), ("shield_no_safe", "i8"),
-                ("shield_plan", "f8"), ("shield_engaged", "?")]
+                ("shield_plan", "f8"), ("shield_engaged", "?"),
+                ("shield_choice", "i8")]
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ class Config:
     normalize_obs: bool = True  # running mean/std observation normalisation
     reward_scale: float = 1.0  # rewards are multiplied by this before learning
     hidden_size: int = 128  # width of the two hidden layers (Section 4.1)
+    shield_imitation: float = 0.0  # pull toward the safety filter's replacements (ppo_gae)
 
 
 Agent = ppo_gae.Agent

@@ -8,6 +8,13 @@ each; with camera observations each behind its own small CNN,
 :class:`Trainer`, whose ``iterate()`` collects one rollout and then runs the
 clipped-surrogate update.
 
+Trained with the safety filter in the loop (``env.shield``), ``shield_imitation`` adds a
+supervised term on the decisions the filter replaced: the actor's cross-entropy against
+the filter's command, ``-log pi(a_filter | s)``, summed over those decisions and divided
+by the minibatch size (the filter as the expert of DAgger, Ross et al. 2011, whose
+corrections come in the states the policy itself visits). The PPO surrogate still scores
+the policy's own proposal, whose reward carries the filter's intervention cost.
+
 Episode ends follow the SAME_STEP autoreset contract: a terminated step gets no bootstrap,
 a truncated step is bootstrapped from V(final_obs).
 """
@@ -62,6 +69,9 @@ class Config:
     normalize_obs: bool = True  # running mean/std observation normalisation
     reward_scale: float = 1.0  # rewards are multiplied by this before learning
     hidden_size: int = 128  # width of the two hidden layers (Section 4.1)
+    # weight of the cross-entropy that pulls the actor toward the safety filter's command
+    # on the decisions the filter replaced (needs env.shield; 0: off; see Trainer.iterate)
+    shield_imitation: float = 0.0
 
 
 class Agent(nn.Module):
@@ -100,6 +110,17 @@ def sample_actions(logits: np.ndarray) -> np.ndarray:
     cdf = np.cumsum(p, axis=1)
     u = torch.rand(logits.shape[0], 1).numpy() * cdf[:, -1:]
     return np.minimum((cdf < u).sum(axis=1), logits.shape[1] - 1)
+
+
+def filter_choices(infos: dict[str, Any]) -> np.ndarray:
+    """(N,) the action the safety filter applied in place of the policy's at this step,
+    -1 where it kept it; for the sub-envs whose episode ended, from the ended episode's
+    last info (the top level holds the new episode's)."""
+    choice = np.asarray(infos["shield_choice"], dtype=np.int64)
+    ended = infos.get("_final_info")
+    if ended is not None and np.any(ended):
+        choice = np.where(ended, infos["final_info"]["shield_choice"], choice)
+    return choice
 
 
 def compute_gae(
@@ -193,6 +214,8 @@ class Trainer:
         rewards_np = np.zeros(shape, dtype=np.float32)
         terminated_np = np.zeros(shape, dtype=bool)
         truncated_np = np.zeros(shape, dtype=bool)
+        imitate = cfg.shield_imitation > 0.0
+        filter_np = np.full(shape, -1, dtype=np.int64)  # the filter's action, -1: kept
 
         # --- rollout -------------------------------------------------------------------
         # The actor acts through a numpy copy of its weights (NumpyMLP): on a rollout's
@@ -208,6 +231,8 @@ class Trainer:
             next_obs, reward, term, trunc, infos = self.envs.step(action)
             next_obs = self.layout.flatten(next_obs)
             self.stats.record(infos)
+            if imitate:
+                filter_np[t] = filter_choices(infos)
             rewards_np[t] = reward
             terminated_np[t] = term
             truncated_np[t] = trunc & ~terminated_np[t]
@@ -238,17 +263,20 @@ class Trainer:
         b_actions, b_logprobs = actions.reshape(-1), logprobs.reshape(-1)
         b_advantages, b_returns = advantages.reshape(-1), returns.reshape(-1)
         b_values = values.reshape(-1)
+        b_filter = torch.from_numpy(filter_np).reshape(-1)
         batch_size = b_obs.shape[0]
         minibatch_size = batch_size // cfg.num_minibatches
         actor_params = list(self.agent.actor.parameters())
         critic_params = list(self.agent.critic.parameters())
         losses: list[torch.Tensor] = []  # per minibatch (actor, critic, entropy), read at the end
         ratios: list[torch.Tensor] = []  # per minibatch log pi_new/pi_old, for KL and clipping
+        imitation_l: list[torch.Tensor] = []  # per minibatch imitation loss
         for _epoch in range(cfg.update_epochs):
             # shuffle the rollout once, then take consecutive minibatches of the shuffled copy
             order = torch.randperm(batch_size)
             e_obs, e_actions, e_logprobs = b_obs[order], b_actions[order], b_logprobs[order]
             e_advantages, e_returns = b_advantages[order], b_returns[order]
+            e_filter = b_filter[order] if imitate else b_filter
             if cfg.norm_adv:  # normalised per minibatch: each row below is one minibatch
                 rows = e_advantages.view(cfg.num_minibatches, minibatch_size)
                 rows = (rows - rows.mean(1, keepdim=True)) / (rows.std(1, keepdim=True) + 1e-8)
@@ -265,6 +293,13 @@ class Trainer:
                     ratio * adv, torch.clamp(ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef) * adv
                 )
                 actor_loss = -surrogate.mean() - cfg.ent_coef * entropy
+                if imitate:  # -log pi(filter's action) where the filter replaced the policy's
+                    target = e_filter[mb]
+                    replaced = target >= 0
+                    log_expert = log_p.gather(-1, target.clamp(min=0)[:, None]).squeeze(-1)
+                    imitation = -(log_expert * replaced).sum() / minibatch_size
+                    actor_loss = actor_loss + cfg.shield_imitation * imitation
+                    imitation_l.append(imitation.detach())
                 # 0.5 * mean((V - G)^2), as one operation (the same arithmetic)
                 critic_loss = 0.5 * F.mse_loss(self.agent.value(e_obs[mb]), e_returns[mb])
 
@@ -296,6 +331,9 @@ class Trainer:
         log = {"actor_loss": actor_l, "critic_loss": critic_l, "entropy": entropy_l,
                "approx_kl": approx_kl, "clip_frac": clip_frac}
         explained = explained_variance(b_values, b_returns)
+        if imitate:
+            log |= {"shield_rate": float((filter_np >= 0).mean()),
+                    "imitation_loss": torch.stack(imitation_l).mean().item()}
         return log | {"explained_variance": explained}
 
     def acting_policy(self) -> Any:

@@ -145,6 +145,7 @@ def _record(proposed: np.ndarray, limit: float, choice: np.ndarray, flags: np.nd
         replaced = (flags[i] & REPLACED) != 0
         ep.shielded = replaced
         ep.shield_interventions += replaced
+        ep.shield_choice = choice[i] if replaced else -1
         ep.shield_no_safe += (flags[i] & NO_SAFE) != 0
         any_replaced = any_replaced or replaced
     return any_replaced

@@ -83,6 +83,7 @@ RANGES: dict[str, Range] = {
     "algo.max_grad_norm": POSITIVE,
     "algo.reward_scale": POSITIVE,
     "algo.hidden_size": Range(1, 4096),
+    "algo.shield_imitation": Range(0.0, 1000.0),
     "algo.rmsprop_alpha": Range(0.0, 1.0, open_low=True, open_high=True),
     "algo.gradient_steps": Range(1, 10**5),
     "algo.buffer_size": Range(1, 5 * 10**6),
@@ -127,6 +128,9 @@ def check_config(config: Any, where: str) -> None:
     if minibatches is not None and rollout % minibatches:
         raise ConfigError(f"{where}: algo.num_minibatches = {minibatches} must divide the "
                           f"rollout of num_envs x num_steps = {rollout} transitions")
+    if getattr(algo, "shield_imitation", 0.0) > 0.0 and not config.env.get("shield", False):
+        raise ConfigError(f"{where}: algo.shield_imitation = {algo.shield_imitation} learns "
+                          "from the safety filter's replacements and needs env.shield = true")
     batch, buffer = getattr(algo, "batch_size", None), getattr(algo, "buffer_size", None)
     if batch is not None and buffer is not None and batch > buffer:
         raise ConfigError(f"{where}: algo.batch_size = {batch} must not exceed "

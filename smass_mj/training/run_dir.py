@@ -44,6 +44,8 @@ METRICS_COLUMNS = (
     "clip_frac",  # PPO
     "explained_variance",  # PPO, A2C
     "q_mean",  # DDPG
+    "shield_rate",  # PPO-GAE with shield_imitation: fraction of decisions the filter replaced
+    "imitation_loss",  # PPO-GAE with shield_imitation: -log pi(filter's action) term
     "steps_per_s",  # since the previous row
     "wall_time",  # seconds of training, summed over resumes
 )
