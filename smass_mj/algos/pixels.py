@@ -15,7 +15,7 @@ style of the Atari network of Mnih et al. (2015, "Human-level control through de
 reinforcement learning", Nature 518), with strides and widths for images of 32-128 px:
 conv 5x5 stride 2 (16), conv 3x3 stride 2 (32), conv 3x3 stride 2 (32), ReLU after each,
 then a linear layer to ``features`` units with ReLU; the state is concatenated to those
-features.
+features. The convolutions take images of at least :data:`MIN_SIDE` px a side.
 """
 
 from __future__ import annotations
@@ -32,6 +32,20 @@ from torch import nn
 from smass_mj.errors import ConfigError
 
 FEATURES = 128  # image features of the encoder
+CONV = ((16, 5, 2), (32, 3, 2), (32, 3, 2))  # (channels out, kernel side px, stride) per layer
+
+
+def conv_side(side: int) -> int:
+    """Side (px) of the last convolution's output for an image ``side`` px wide (or high);
+    0 when the image is too small for the kernels."""
+    for _, kernel, stride in CONV:
+        if side < kernel:
+            return 0
+        side = (side - kernel) // stride + 1
+    return side
+
+
+MIN_SIDE = next(side for side in range(1, 64) if conv_side(side) >= 1)  # 17 px
 
 
 @dataclass(frozen=True)
@@ -65,6 +79,15 @@ class ObservationLayout:
         """Numbers in one flat observation."""
         return self.state_dim + (math.prod(self.image) if self.image else 0)
 
+    def describe(self) -> str:
+        """The observation in words, for messages: "28 numbers", "32 x 32 px images (3
+        channels)" or "28 numbers and 32 x 32 px images (3 channels)"."""
+        if self.image is None:
+            return f"{self.state_dim} numbers"
+        c, h, w = self.image
+        image = f"{h} x {w} px images ({c} channels)"
+        return f"{self.state_dim} numbers and {image}" if self.state_dim else image
+
     def flatten(self, obs: Any) -> np.ndarray:
         """A batch of observations (array, or dict of arrays) as (B, dim) float32."""
         if self.image is None:
@@ -87,15 +110,17 @@ class PixelEncoder(nn.Module):
         super().__init__()
         if layout.image is None:
             raise ConfigError("a pixel encoder needs an image in the observation")
-        self.layout = layout
         c, h, w = layout.image
-        self.conv = nn.Sequential(
-            nn.Conv2d(c, 16, 5, stride=2), nn.ReLU(),
-            nn.Conv2d(16, 32, 3, stride=2), nn.ReLU(),
-            nn.Conv2d(32, 32, 3, stride=2), nn.ReLU(), nn.Flatten())
-        with torch.no_grad():
-            n = int(self.conv(torch.zeros(1, c, h, w)).shape[1])
-        self.fc = nn.Sequential(nn.Linear(n, features), nn.ReLU())
+        if min(h, w) < MIN_SIDE:
+            raise ConfigError(f"the pixel encoder needs images of at least {MIN_SIDE} x "
+                              f"{MIN_SIDE} px, got {h} x {w}")
+        self.layout = layout
+        layers: list[nn.Module] = []
+        for out, kernel, stride in CONV:
+            layers += [nn.Conv2d(c, out, kernel, stride=stride), nn.ReLU()]
+            c = out
+        self.conv = nn.Sequential(*layers, nn.Flatten())
+        self.fc = nn.Sequential(nn.Linear(c * conv_side(h) * conv_side(w), features), nn.ReLU())
         for m in self.modules():  # orthogonal init with ReLU gain, as algos.common.mlp
             if isinstance(m, nn.Conv2d | nn.Linear):
                 nn.init.orthogonal_(m.weight, math.sqrt(2.0))
@@ -106,6 +131,23 @@ class PixelEncoder(nn.Module):
         s = self.layout.state_dim
         image = x[:, s:].reshape(x.shape[0], *self.layout.image)  # type: ignore[misc]
         return torch.cat([x[:, :s], self.fc(self.conv(image))], dim=1)
+
+
+def encoder_shapes(layout: ObservationLayout, features: int = FEATURES
+                   ) -> dict[str, tuple[int, ...]]:
+    """Name -> shape of every parameter of ``PixelEncoder(layout, features)``, as its
+    state dict names them, computed without building it."""
+    if layout.image is None:
+        raise ConfigError("a pixel encoder needs an image in the observation")
+    c, h, w = layout.image
+    shapes: dict[str, tuple[int, ...]] = {}
+    for j, (out, kernel, _) in enumerate(CONV):
+        shapes[f"conv.{2 * j}.weight"] = (out, c, kernel, kernel)
+        shapes[f"conv.{2 * j}.bias"] = (out,)
+        c = out
+    shapes["fc.0.weight"] = (features, c * conv_side(h) * conv_side(w))
+    shapes["fc.0.bias"] = (features,)
+    return shapes
 
 
 def network(layout: ObservationLayout, head: nn.Module) -> nn.Module:

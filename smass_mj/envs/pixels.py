@@ -31,7 +31,10 @@ if TYPE_CHECKING:
 
 PIXEL_OBSERVATIONS = {"pixels": "default", "default+pixels": "default",
                       "paper+pixels": "paper"}  # -> the state preset the engine computes
-DEFAULT_SIZE = 64
+PIXEL_CHOICES = "'pixels', 'default+pixels' or 'paper+pixels'"  # for messages
+PIXEL_OPTIONS = ("pixel_size", "pixel_camera")  # the options only these observations take
+DEFAULT_SIZE = 64  # px
+CHANNELS = 3  # RGB
 
 
 @dataclass(frozen=True)
@@ -52,13 +55,19 @@ def split_options(options: dict[str, Any]) -> tuple[dict[str, Any], PixelSpec | 
     obs = opts.get("observation", "default")
     if not isinstance(obs, str) or obs not in PIXEL_OBSERVATIONS:  # engine_options checks
         if size is not None or camera is not None:
-            raise ValueError(f"pixel_size and pixel_camera need observation='pixels', "
-                             f"'default+pixels' or 'paper+pixels', got {obs!r}")
+            raise ValueError(f"pixel_size and pixel_camera need observation={PIXEL_CHOICES}"
+                             f", got {obs!r}")
         return opts, None
     opts["observation"] = PIXEL_OBSERVATIONS[obs]
     return opts, PixelSpec(PIXEL_OBSERVATIONS[obs], obs == "pixels",
                            DEFAULT_SIZE if size is None else size,
                            "own_chase" if camera is None else camera)
+
+
+def pixel_space(spec: PixelSpec, state: spaces.Space) -> spaces.Space:
+    """One env's observation space for ``spec``, beside the state observations' ``state``."""
+    image = spaces.Box(0, 255, (spec.size, spec.size, CHANNELS), dtype=np.uint8)
+    return image if spec.only else spaces.Dict({"state": state, "pixels": image})
 
 
 class PixelObservations:
@@ -68,9 +77,7 @@ class PixelObservations:
     def __init__(self, spec: PixelSpec, engine: Engine) -> None:
         self.spec = spec
         self.camera = ShipCamera(engine, spec.size, spec.size, spec.camera)
-        image = spaces.Box(0, 255, self.camera.shape, dtype=np.uint8)
-        self.space: spaces.Space = image if spec.only else spaces.Dict(
-            {"state": engine.observation_space, "pixels": image})
+        self.space: spaces.Space = pixel_space(spec, engine.observation_space)
 
     def observe(self, state: np.ndarray, ids: np.ndarray | None = None) -> Any:
         """The observations of envs ``ids`` (all if None) whose state observations are

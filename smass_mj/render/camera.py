@@ -31,6 +31,10 @@ CAMERA = "own_chase"  # the own hull's camera in assets/mjcf/ship.xml
 MAX_SIDE = 512  # largest camera image side (px)
 
 
+class UnknownCameraError(ValueError):
+    """A camera name the scene's model does not have (the message lists those it has)."""
+
+
 class ShipCamera(gl.OffscreenRenderer):
     """Images (n, height, width, 3) uint8 of an engine's envs from camera ``camera``."""
 
@@ -45,7 +49,8 @@ class ShipCamera(gl.OffscreenRenderer):
         cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam < 0:
             names = [model.camera(k).name for k in range(model.ncam)]
-            raise ValueError(f"unknown camera {camera!r} (cameras: {', '.join(names)})")
+            raise UnknownCameraError(f"unknown camera {camera!r} (cameras: "
+                                     f"{', '.join(names)})")
         vis = model.vis.global_
         self.cols = max(vis.offwidth // width, 1)
         self.rows = max(vis.offheight // height, 1)
