@@ -6,6 +6,11 @@ episode ends (before that env is reset to idle while the others run). What an ep
 leaves is an :class:`EpisodeRecord`: its outcome and statistics, and, when asked for, its
 :class:`Trajectory` (one frame after the reset and one after every step).
 
+An actor whose ``env_kwargs`` ask for camera observations (``observation="pixels"``,
+``"default+pixels"``, ``"paper+pixels"``; :mod:`smass_mj.envs.pixels`) acts on the own
+camera's images (beside the state) as the gymnasium envs give them; the engine computes
+the state preset (:func:`actor_options`).
+
 Units and signs as in :mod:`smass_mj.state`: lengths in u, times in s, angles in rad
 (rudder starboard positive, heading counter-clockwise from +x).
 """
@@ -18,10 +23,12 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+from gymnasium import spaces
 
 from smass_mj.engine import Engine
+from smass_mj.envs.pixels import PixelObservations, pixel_space, split_options
 from smass_mj.errors import ScenarioError
-from smass_mj.options import engine_options
+from smass_mj.options import EngineOptions, engine_options
 from smass_mj.planning import shortest_path
 from smass_mj.scenarios import Scenario, ScenarioSource
 
@@ -33,7 +40,9 @@ class Actor(Protocol):
     """What acts in an episode: a trained policy, the scripted controller or a baseline.
 
     ``env_kwargs`` are the env options it needs (observation, action presets, ...);
-    ``act`` maps a batch of observations (N, obs_dim) to N actions. An actor may also have
+    ``act`` maps a batch of observations (N, obs_dim) to N actions (with camera
+    observations in its env options: (N, H, W, 3) images, or a dict of ``"state"`` and
+    ``"pixels"`` batches). An actor may also have
     ``check_env(observation_space, action_space)`` (raise if the env does not fit it) and
     ``bind(engine)`` (called once with the engine it acts in, for actors that read more
     than the observation).
@@ -44,11 +53,27 @@ class Actor(Protocol):
     def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray: ...
 
 
+def actor_options(actor: Actor, start_jitter: tuple[float, float] | None = None
+                  ) -> EngineOptions:
+    """The engine options of ``actor``'s env_kwargs (its camera's set aside: the episode
+    loop renders it) with ``start_jitter`` (None: the default)."""
+    options, _ = split_options(actor.env_kwargs)
+    return engine_options(**{**options, "start_jitter": start_jitter})
+
+
+def observation_space(actor: Actor, engine: Engine) -> spaces.Space:
+    """One env's observations as ``actor`` sees them in ``engine``: the engine's, or the
+    camera's images (beside them) when its env_kwargs ask for pixels."""
+    _, spec = split_options(actor.env_kwargs)
+    return engine.observation_space if spec is None else pixel_space(
+        spec, engine.observation_space)
+
+
 def prepare(actor: Actor, engine: Engine) -> None:
     """Check that ``engine`` fits ``actor`` and bind it (the optional hooks of Actor)."""
     check = getattr(actor, "check_env", None)
     if check is not None:
-        check(engine.observation_space, engine.action_space)
+        check(observation_space(actor, engine), engine.action_space)
     bind = getattr(actor, "bind", None)
     if bind is not None:
         bind(engine)
@@ -72,8 +97,7 @@ def one_env(scenario: ScenarioSource | str, actor: Actor, seed: int = 0,
             start_jitter: tuple[float, float] | None = None) -> tuple[Engine, np.ndarray]:
     """A one-env engine for ``actor`` on ``scenario``, its episode begun with the stream
     ``ShipEnv(...).reset(seed=seed)`` uses; returns the engine and its observation."""
-    options = engine_options(**{**actor.env_kwargs, "start_jitter": start_jitter})
-    engine = Engine(scenario, 1, options=options, seed=seed)
+    engine = Engine(scenario, 1, options=actor_options(actor, start_jitter), seed=seed)
     prepare(actor, engine)
     engine.seed_env(0, seed)
     return engine, engine.reset([0])
@@ -91,27 +115,37 @@ def run_episodes(engine: Engine, actor: Actor, obs: np.ndarray, *,
 
     ``on_step(engine, reward, running)`` follows every step (``running``: the envs whose
     episode was still on before it); ``on_end(i, outcome)`` follows the step that ended
-    env i's episode, before the env is reset to idle in a fresh episode.
+    env i's episode, before the env is reset to idle in a fresh episode. With camera
+    observations in the actor's env_kwargs, each decision renders every env's image
+    (:class:`smass_mj.envs.pixels.PixelObservations`, closed at the end).
     """
     n = engine.num_envs
     running = np.ones(n, dtype=bool)
     outcomes = [""] * n
     steps = 0
-    while running.any():
-        obs, reward, terminated, truncated = engine.step(actor.act(obs, deterministic=True))
-        steps += 1
-        if on_step is not None:
-            on_step(engine, reward, running)
-        stop = max_steps is not None and steps >= max_steps
-        ended = np.flatnonzero((terminated | truncated | stop) & running)
-        for i in ended.tolist():
-            outcomes[i] = outcome(engine, i, bool(truncated[i]))
-            if on_end is not None:
-                on_end(i, outcomes[i])
-        running[ended] = False
-        done = np.flatnonzero(terminated | truncated)
-        if len(done) and running.any():  # ended simulations idle in a fresh episode
-            obs[done] = engine.reset(done)
+    _, spec = split_options(actor.env_kwargs)
+    camera = None if spec is None else PixelObservations(spec, engine)
+    try:
+        while running.any():
+            seen = obs if camera is None else camera.observe(obs)
+            obs, reward, terminated, truncated = engine.step(actor.act(seen,
+                                                                       deterministic=True))
+            steps += 1
+            if on_step is not None:
+                on_step(engine, reward, running)
+            stop = max_steps is not None and steps >= max_steps
+            ended = np.flatnonzero((terminated | truncated | stop) & running)
+            for i in ended.tolist():
+                outcomes[i] = outcome(engine, i, bool(truncated[i]))
+                if on_end is not None:
+                    on_end(i, outcomes[i])
+            running[ended] = False
+            done = np.flatnonzero(terminated | truncated)
+            if len(done) and running.any():  # ended simulations idle in a fresh episode
+                obs[done] = engine.reset(done)
+    finally:
+        if camera is not None:
+            camera.close()
     return outcomes
 
 

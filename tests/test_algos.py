@@ -564,9 +564,15 @@ def test_config_overrides_and_round_trip(tmp_path: Path) -> None:
 
 def test_env_options_are_make_vec_options() -> None:
     envs = pytest.importorskip("smass_mj.envs")
+    from smass_mj.envs.pixels import PIXEL_OBSERVATIONS, PIXEL_OPTIONS, split_options
     from smass_mj.training.config import ENV_OPTIONS
 
-    assert set(ENV_OPTIONS) <= set(inspect.signature(envs.engine_options).parameters)
+    camera = {"observation": "pixels", "pixel_size": 32, "pixel_camera": "own_chase"}
+    assert set(split_options(camera)[0]) == {"observation"}  # what split_options takes
+    assert set(PIXEL_OPTIONS) == set(camera) - {"observation"}
+    assert set(ENV_OPTIONS) <= {*inspect.signature(envs.engine_options).parameters,
+                                *PIXEL_OPTIONS}
+    assert ENV_OPTIONS["observation"] == ("default", "paper", *PIXEL_OBSERVATIONS)
 
 
 @pytest.mark.parametrize(

@@ -24,6 +24,8 @@ ALGORITHMS: dict[str, str] = {
     "ddpg": "smass_mj.algos.ddpg",
 }
 DEFAULT_ALGORITHM = "ppo-gae"
+# the algorithms whose networks read camera observations (smass_mj.algos.pixels)
+PIXEL_ALGORITHMS = ("ppo-gae",)
 
 
 def get_algorithm(name: str) -> ModuleType:

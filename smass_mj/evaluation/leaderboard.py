@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from smass_mj.envs.pixels import PIXEL_OBSERVATIONS
 from smass_mj.episodes import Actor, EpisodeRecord
 from smass_mj.errors import PolicyError
 from smass_mj.evaluation.runner import run
@@ -84,7 +85,7 @@ class TimedActor:
         out = self.actor.act(obs, deterministic=deterministic)
         if not self._first:
             self.seconds += time.perf_counter() - start
-            self.decisions += len(obs)
+            self.decisions += len(out)  # one action per env (obs may be a dict of batches)
         self._first = False
         return out
 
@@ -99,16 +100,22 @@ class TimedActor:
 
 def observes(actor: Actor) -> str:
     """What ``actor`` may observe: ``rangefinder``, ``+ AIS`` (target ships' states),
-    ``+ velocity`` (its velocity over ground, ``velocity_obs``), or ``full map`` (the
-    scenario's layout and own position)."""
+    ``+ velocity`` (its velocity over ground, ``velocity_obs``), ``+ camera`` (the own
+    camera's images beside the state), ``camera`` (the images alone, ``observation =
+    "pixels"``), or ``full map`` (the scenario's layout and own position)."""
     declared = getattr(actor, "observes", None)
     if isinstance(declared, str):
         return declared
+    observation = actor.env_kwargs.get("observation", "default")
+    if observation == "pixels":
+        return "camera"
     parts = ["rangefinder"]
     if actor.env_kwargs.get("target_ship_obs", 0):
         parts.append("AIS")
     if actor.env_kwargs.get("velocity_obs", False):
         parts.append("velocity")
+    if observation in PIXEL_OBSERVATIONS:
+        parts.append("camera")
     return " + ".join(parts)
 
 

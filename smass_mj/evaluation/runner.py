@@ -58,13 +58,13 @@ from smass_mj.episodes import (
     Actor,
     EpisodeRecord,
     Recorder,
+    actor_options,
     json_number,
     prepare,
     reference_length,
     run_episodes,
 )
 from smass_mj.evaluation.shielded import Shielded
-from smass_mj.options import engine_options
 from smass_mj.policies import load
 from smass_mj.scenarios import Scenario
 
@@ -164,8 +164,8 @@ def run_batch(jobs: Sequence[tuple[Scenario, int]], actor: Actor, label: str, se
     """Run each job's one episode (scenario, episode index) in its own simulation of one
     engine; records in job order."""
     n = len(jobs)
-    options = engine_options(**{**actor.env_kwargs, "start_jitter": start_jitter})
-    engine = Engine([sc for sc, _ in jobs], n, options=options, seed=seed)
+    engine = Engine([sc for sc, _ in jobs], n, options=actor_options(actor, start_jitter),
+                    seed=seed)
     prepare(actor, engine)
     seeds = [episode_seed(seed, sc.name, e) for sc, e in jobs]
     for i, s in enumerate(seeds):  # the stream ShipEnv.reset(seed=s) gives env 0

@@ -9,7 +9,10 @@ Layout::
 
     format, version            "smass-mj-checkpoint", 1
     algorithm, scenario        registry name, scenario spec
-    obs_dim, action_space      sizes the policy was trained for
+    obs_dim, action_space      sizes the policy was trained for (obs_dim: numbers in one
+                               flat observation, smass_mj.algos.pixels.ObservationLayout)
+    obs_image                  [channels, height, width] of its camera images ([] or
+                               absent: none)
     config                     the resolved config.toml text
     trainer                    Trainer.state_dict(): networks, optimisers, normaliser, counters
     policy                     Trainer.policy_state(): actor weights, normaliser, architecture
@@ -31,6 +34,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from smass_mj.algos.pixels import ObservationLayout
 from smass_mj.errors import PolicyError
 
 FORMAT = "smass-mj-checkpoint"
@@ -124,10 +128,26 @@ def check_fits(
     algorithm: str,
     obs_dim: int,
     action_space: dict[str, Any],
+    *,
+    image: tuple[int, int, int] | None = None,
 ) -> None:
-    """PolicyError unless a checkpoint/policy fits this algorithm and these env sizes."""
+    """PolicyError unless a checkpoint/policy fits this algorithm and these env sizes:
+    ``obs_dim`` numbers in a flat observation, ``image`` the (channels, height, width) of
+    its camera images (None: a vector observation)."""
     if data.get("algorithm") != algorithm:
         raise PolicyError(f"{source}: trained with {data.get('algorithm')!r}, not {algorithm!r}")
+    trained = data.get("obs_image", [])
+    if trained != list(image or []):
+        ok = (isinstance(trained, list) and len(trained) in (0, 3)
+              and all(isinstance(n, int) for n in trained)
+              and isinstance(data.get("obs_dim"), int))
+        if not ok:
+            raise PolicyError(f"{source}: obs_image {trained!r} is not a [channels, height, "
+                              "width] of camera images")
+        was = _layout(data["obs_dim"], tuple(trained))
+        raise PolicyError(f"{source}: trained on observations of {was.describe()}, the "
+                          f"environment gives {_layout(obs_dim, image).describe()} "
+                          "(env.observation, env.pixel_size)")
     if data.get("obs_dim") != obs_dim:
         raise PolicyError(
             f"{source}: observation size {data.get('obs_dim')}, the environment has {obs_dim}"
@@ -136,6 +156,14 @@ def check_fits(
         raise PolicyError(
             f"{source}: action space {data.get('action_space')}, the environment has {action_space}"
         )
+
+
+def _layout(obs_dim: int, image: tuple[int, ...] | None) -> ObservationLayout:
+    """The layout of flat observations of ``obs_dim`` numbers ending in ``image``."""
+    if not image:
+        return ObservationLayout(obs_dim)
+    c, h, w = image
+    return ObservationLayout(obs_dim - c * h * w, (c, h, w))
 
 
 def capture_rng_state() -> dict[str, Any]:

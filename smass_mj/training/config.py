@@ -14,9 +14,13 @@ A file (``train/ppo-gae.toml`` and friends) looks like::
     learning_rate = 3e-4
 
 Every key is checked: an unknown key, a value of the wrong type or one outside its range
-(:mod:`smass_mj.training.ranges`) is a ConfigError naming the file and the key. Overrides ``key=value`` (``learning_rate=1e-3``, ``env.reward=paper``,
-``run.total_steps=10000``) are parsed against the type of the field they set. A run
-directory's ``config.toml`` is the same format with every value resolved.
+(:mod:`smass_mj.training.ranges`) is a ConfigError naming the file and the key. The camera
+observations (``observation = "pixels"``, ``"default+pixels"`` or ``"paper+pixels"``, with
+``pixel_size`` and ``pixel_camera``; :mod:`smass_mj.envs.pixels`) need an algorithm of
+:data:`~smass_mj.algos.PIXEL_ALGORITHMS` and images its encoder takes. Overrides
+``key=value`` (``learning_rate=1e-3``, ``env.reward=paper``, ``run.total_steps=10000``)
+are parsed against the type of the field they set. A run directory's ``config.toml`` is
+the same format with every value resolved.
 """
 
 from __future__ import annotations
@@ -27,16 +31,25 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from smass_mj.algos import DEFAULT_ALGORITHM, get_algorithm
+from smass_mj.algos import DEFAULT_ALGORITHM, PIXEL_ALGORITHMS, get_algorithm
+from smass_mj.algos.pixels import MIN_SIDE
+from smass_mj.envs.pixels import (
+    CHANNELS,
+    DEFAULT_SIZE,
+    PIXEL_CHOICES,
+    PIXEL_OBSERVATIONS,
+    PIXEL_OPTIONS,
+)
 from smass_mj.errors import ConfigError
 from smass_mj.paths import TRAIN_DIR
 from smass_mj.tomlfile import read_toml
 from smass_mj.training.ranges import check_config, check_value
 
-# Options of make_env (the keyword arguments of smass_mj.envs.engine_options): either the
-# values a string option may take, or the type of a number option (list = a pair of numbers).
+# Options of make_env (the keyword arguments of smass_mj.envs.engine_options and the
+# camera's of smass_mj.envs.pixels): either the values a string option may take, or the
+# type of the option (list = a pair of numbers).
 ENV_OPTIONS: dict[str, tuple[str, ...] | type] = {
-    "observation": ("default", "paper"),
+    "observation": ("default", "paper", *PIXEL_OBSERVATIONS),
     "reward": ("default", "paper"),
     "action": ("discrete", "continuous"),
     "rudder_rate": float,  # steering-gear rate, deg/s (inf: ideal rudder)
@@ -47,6 +60,8 @@ ENV_OPTIONS: dict[str, tuple[str, ...] | type] = {
     "layout_pool": int,
     "velocity_obs": bool,  # the velocity over ground in the observation
     "shield": bool,  # the safety filter replaces unsafe commands (smass_mj.stages.shield)
+    "pixel_size": int,  # camera image side, px (pixel observations)
+    "pixel_camera": str,  # the scene's camera the images come from (pixel observations)
 }
 TOP_LEVEL_KEYS = {"algorithm": str, "scenario": str, "seed": int}
 TABLES = ("run", "env", "algo")
@@ -78,6 +93,15 @@ class TrainConfig:
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for make_env; ``action`` is the one the algorithm needs."""
         return dict(self.env) | {"action": self.module.ACTION}
+
+    @property
+    def image_shape(self) -> tuple[int, int, int] | None:
+        """(channels, height, width) of the camera images in the observations (px), None
+        without a pixel observation."""
+        if self.env.get("observation") not in PIXEL_OBSERVATIONS:
+            return None
+        size = int(self.env.get("pixel_size", DEFAULT_SIZE))
+        return CHANNELS, size, size
 
     def to_toml(self) -> str:
         """The resolved configuration as TOML text (reads back with :func:`load_config`)."""
@@ -147,8 +171,10 @@ def load_config(
     )
     for item in overrides:
         apply_override(config, item)
+    where = str(path) if not overrides else f"{path} with the overrides"
     _check_env_action(config, path)
-    check_config(config, str(path) if not overrides else f"{path} with the overrides")
+    _check_env_pixels(config, where)
+    check_config(config, where)
     return config
 
 
@@ -276,6 +302,27 @@ def _check_env_action(config: TrainConfig, path: Path) -> None:
             f"{path}: env.action {wanted!r} does not fit {config.algorithm}, "
             f"which needs {config.module.ACTION!r}"
         )
+
+
+def _check_env_pixels(config: TrainConfig, where: str) -> None:
+    """ConfigError unless the camera options go with a pixel observation, and a pixel
+    observation with an algorithm that reads images of its size."""
+    observation = config.env.get("observation", "default")
+    image = config.image_shape
+    if image is None:
+        for key in PIXEL_OPTIONS:
+            if key in config.env:
+                raise ConfigError(f"{where}: env.{key} needs env.observation "
+                                  f"{PIXEL_CHOICES}, got {observation!r}")
+        return
+    if config.algorithm not in PIXEL_ALGORITHMS:
+        raise ConfigError(f"{where}: env.observation {observation!r} needs an algorithm that "
+                          f"reads camera images ({', '.join(PIXEL_ALGORITHMS)}); "
+                          f"{config.algorithm} reads vector observations only")
+    if image[1] < MIN_SIDE:
+        raise ConfigError(f"{where}: env.pixel_size {image[1]} px is too small for "
+                          f"{config.algorithm}'s image encoder, which needs at least "
+                          f"{MIN_SIDE} px")
 
 
 def _toml_value(value: Any) -> str:

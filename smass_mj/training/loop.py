@@ -17,7 +17,11 @@ raises :class:`~smass_mj.errors.Interrupted` (the command exits 130 or 143).
 Runs train whole updates (``num_envs * num_steps`` steps each): a total that is not a
 multiple is rounded up and said so. A run directory without ``checkpoint.pt`` (killed
 before its first) is started afresh, on ``--resume`` from its ``config.toml``; resuming
-a run that already has the steps asked for is refused before anything is written.
+a run that already has the steps asked for is refused before anything is written, and so
+is resuming onto an env whose observations (their size; camera images of another size,
+or none: ``env.observation``, ``env.pixel_size``) or action space the checkpoint was not
+trained on: the env is built, and the checkpoint checked against it, before the run
+directory or its ``config.toml`` is written.
 
 Resuming restores weights, optimisers, normaliser, counters and the python / numpy / torch
 generator states; the episodes that were running are lost (every sub-environment starts a
@@ -46,7 +50,9 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from smass_mj.algos.common import RolloutStats, seed_everything
+from smass_mj.algos.pixels import ObservationLayout
 from smass_mj.errors import ConfigError, Interrupted, PolicyError
+from smass_mj.render.camera import UnknownCameraError
 from smass_mj.training.checkpoint import (
     capture_rng_state,
     check_fits,
@@ -131,20 +137,20 @@ def run_training(
     _round_to_updates(config, "--steps" if steps is not None else "run.total_steps")
     if checkpoint is not None:
         _check_steps_left(run, checkpoint, config.run.total_steps)
-    if resume is None:
-        run = RunDir.create(Path(out) if out else _default_run_path(config), config.to_toml())
-    else:
-        run.write_config(config.to_toml())  # records a longer total_steps or other overrides
 
     seed_everything(config.seed)
     env_resets = int(checkpoint["loop"]["env_resets"]) if checkpoint else 0
-    envs = make_env(
-        config.scenario,
-        config.algo.num_envs,
-        _env_seed(config.seed, env_resets),
-        **config.env_kwargs,
-    )
+    envs = _make_envs(make_env, config, _env_seed(config.seed, env_resets))
     try:
+        if checkpoint is not None:  # before config.toml records the overrides
+            layout = ObservationLayout.of(envs.single_observation_space)
+            check_fits(checkpoint, run.checkpoint_path, config.algorithm, layout.dim,
+                       describe_action_space(envs.single_action_space), image=layout.image)
+        if resume is None:
+            run = RunDir.create(Path(out) if out else _default_run_path(config),
+                                config.to_toml())
+        else:
+            run.write_config(config.to_toml())  # records a longer total_steps or overrides
         return _train(config, run, envs, checkpoint, env_resets, quiet, on_update)
     finally:
         envs.close()
@@ -208,12 +214,11 @@ def _train(
 ) -> Path:
     stats = RolloutStats(config.run.best_window)
     trainer = config.module.Trainer(config.algo, envs, stats)
-    obs_dim = int(envs.single_observation_space.shape[0])
+    layout = ObservationLayout.of(envs.single_observation_space)
     action_space = describe_action_space(envs.single_action_space)
     best = (-math.inf, -math.inf)
     wall_time = 0.0
     if checkpoint is not None:
-        check_fits(checkpoint, run.checkpoint_path, config.algorithm, obs_dim, action_space)
         try:
             trainer.load_state_dict(checkpoint["trainer"])
             stats.load_state_dict(checkpoint["loop"]["stats"])
@@ -234,7 +239,8 @@ def _train(
             "algorithm": config.algorithm,
             "scenario": config.scenario,
             "seed": config.seed,
-            "obs_dim": obs_dim,
+            "obs_dim": layout.dim,
+            "obs_image": list(layout.image or ()),
             "action_space": action_space,
             "env_kwargs": config.env_kwargs,
             "config": config.to_toml(),
@@ -396,6 +402,14 @@ def _progress(console: Console, total: int, completed: int) -> Iterator[tuple[Pr
     )
     with progress:
         yield progress, task
+
+
+def _make_envs(make_env: MakeEnv, config: TrainConfig, seed: int) -> gym.vector.VectorEnv:
+    """The run's vector env; a camera its scenario does not have is a ConfigError."""
+    try:
+        return make_env(config.scenario, config.algo.num_envs, seed, **config.env_kwargs)
+    except UnknownCameraError as e:
+        raise ConfigError(f"env.pixel_camera: {e}") from None
 
 
 def _note(text: str) -> None:

@@ -9,6 +9,15 @@ whose header metadata key ``smass_mj`` is a JSON object::
      "arch": {"head": "categorical", "hidden": [128, 128], ...},
      "obs_norm": {"enabled": true, "clip": 10.0, "eps": 1e-08}, "global_step": 123456}
 
+A policy trained on camera observations (``env_kwargs.observation`` ``"pixels"``,
+``"default+pixels"`` or ``"paper+pixels"``, with ``pixel_size`` and ``pixel_camera``)
+has ``"encoder": "pixels"``, ``"state_dim"`` and ``"image"`` ([channels, height, width])
+in its ``arch``: its actor is :func:`smass_mj.algos.pixels.network`, the image encoder
+(``actor.0.*``) before the MLP (``actor.1.*``), and its normaliser covers the state
+alone. It acts on the observations the envs built with its ``env_kwargs`` give (images,
+or a dict of ``"state"`` and ``"pixels"``), or on their flat layout
+(:class:`~smass_mj.algos.pixels.ObservationLayout`).
+
 ``load_policy`` reads such a file, a checkpoint (``.pt``) or a run directory (its
 ``policy.safetensors``, else ``best.pt``, else ``checkpoint.pt``). Anything that does not
 fit is a :class:`~smass_mj.errors.PolicyError`.
@@ -27,7 +36,8 @@ from safetensors import SafetensorError, safe_open
 from safetensors.torch import save
 
 from smass_mj.algos.common import mlp
-from smass_mj.errors import PolicyError
+from smass_mj.algos.pixels import ObservationLayout, feature_dim, network
+from smass_mj.errors import ConfigError, PolicyError
 from smass_mj.training.checkpoint import (
     check_file_size,
     describe_action_space,
@@ -55,12 +65,17 @@ class Policy:
         arch = meta["arch"]
         self.algorithm: str = meta["algorithm"]
         self.obs_dim: int = int(meta["obs_dim"])
+        # the flat observation (the state and the camera images of a pixel policy)
+        self.layout = ObservationLayout(int(arch["state_dim"]), tuple(arch["image"])) \
+            if "encoder" in arch else ObservationLayout(self.obs_dim)
         self.action_space: dict[str, Any] = meta["action_space"]
         self.env_kwargs: dict[str, Any] = runtime_env_kwargs(meta.get("env_kwargs", {}))
         self.scenario: str | None = meta.get("scenario")
         self.head: str = arch["head"]
         try:
-            self.net = mlp(self.obs_dim, int(arch["action_dim"]), [int(h) for h in arch["hidden"]])
+            head = mlp(feature_dim(self.layout), int(arch["action_dim"]),
+                       [int(h) for h in arch["hidden"]])
+            self.net = network(self.layout, head) if self.layout.image else head
             self.net.load_state_dict(
                 {k.removeprefix("actor."): v for k, v in tensors.items() if k.startswith("actor.")}
             )
@@ -79,33 +94,38 @@ class Policy:
 
     def check_env(self, observation_space: gym.Space, action_space: gym.Space) -> None:
         """PolicyError unless the single-env spaces are the ones this policy was trained on."""
-        shape = getattr(observation_space, "shape", None)
-        if shape != (self.obs_dim,):
-            raise PolicyError(
-                f"{self.source}: observation size {self.obs_dim}, the environment gives {shape}"
-            )
+        try:
+            layout: ObservationLayout | None = ObservationLayout.of(observation_space)
+        except ConfigError:
+            layout = None
+        if layout != self.layout:
+            if self.layout.image is None and (layout is None or layout.image is None):
+                shape = getattr(observation_space, "shape", None)
+                raise PolicyError(f"{self.source}: observation size {self.obs_dim}, the "
+                                  f"environment gives {shape}")
+            given = observation_space if layout is None else layout.describe()
+            raise PolicyError(f"{self.source}: trained on observations of "
+                              f"{self.layout.describe()}, the environment gives {given}")
         if describe_action_space(action_space) != self.action_space:
             raise PolicyError(
                 f"{self.source}: action space {self.action_space} does not fit {action_space}"
             )
 
-    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """Actions for a (B, obs_dim) batch, or for one (obs_dim,) observation.
+    def act(self, obs: Any, deterministic: bool = True) -> np.ndarray:
+        """Actions for a (B, obs_dim) batch, or for one (obs_dim,) observation; a pixel
+        policy also takes its envs' observations: (B, H, W, C) images or one (H, W, C),
+        or a dict of ``"state"`` and ``"pixels"`` batches (or of one of each).
 
         Discrete: int64 action indices (argmax, or sampled if not ``deterministic``).
         Continuous: float32 actions (B, action_dim) within the bounds; the deterministic
         actor has no sampling, so ``deterministic`` does not change them.
         """
-        obs = np.asarray(obs, dtype=np.float32)
-        single = obs.ndim == 1
-        batch = obs[None] if single else obs
-        if batch.ndim != 2 or batch.shape[1] != self.obs_dim:
-            raise PolicyError(
-                f"{self.source}: observation size {self.obs_dim} expected, got shape {obs.shape}"
-            )
-        if self.norm_enabled:
-            z = (batch - self.norm_mean) / np.sqrt(self.norm_var + self.norm_eps)
-            batch = np.clip(z, -self.norm_clip, self.norm_clip).astype(np.float32)
+        batch, single = self._flat(obs)
+        state = self.layout.state_dim
+        if self.norm_enabled and state:  # the state part; images are in [0, 1] already
+            z = (batch[:, :state] - self.norm_mean) / np.sqrt(self.norm_var + self.norm_eps)
+            z = np.clip(z, -self.norm_clip, self.norm_clip).astype(np.float32)
+            batch = z if state == batch.shape[1] else np.concatenate([z, batch[:, state:]], 1)
         with torch.no_grad():
             out = self.net(torch.from_numpy(batch))
             if self.head == "categorical":
@@ -115,6 +135,47 @@ class Policy:
                 actions = (self.low + self.high) / 2 + (self.high - self.low) / 2 * torch.tanh(out)
         result = actions.numpy()
         return result[0] if single else result
+
+    def _flat(self, obs: Any) -> tuple[np.ndarray, bool]:
+        """``obs`` as a (B, obs_dim) float32 batch in the policy's flat layout, and whether
+        it was one observation."""
+        layout = self.layout
+        if layout.image is not None and (isinstance(obs, dict) or np.ndim(obs) in (3, 4)):
+            return self._flat_camera(obs)
+        try:
+            flat = np.asarray(obs, dtype=np.float32)
+        except (TypeError, ValueError):
+            raise PolicyError(f"{self.source}: observation size {self.obs_dim} expected, "
+                              f"got a {type(obs).__name__}") from None
+        single = flat.ndim == 1
+        batch = flat[None] if single else flat
+        if batch.ndim != 2 or batch.shape[1] != self.obs_dim:
+            raise PolicyError(
+                f"{self.source}: observation size {self.obs_dim} expected, got shape {flat.shape}"
+            )
+        return batch, single
+
+    def _flat_camera(self, obs: Any) -> tuple[np.ndarray, bool]:
+        """:meth:`_flat` of camera observations (images, or a dict of state and images)."""
+        layout = self.layout
+        c, h, w = layout.image  # type: ignore[misc]
+        pixels = np.asarray(obs.get("pixels") if isinstance(obs, dict) else obs)
+        single = pixels.ndim == 3
+        pixels = pixels[None] if single else pixels
+        if pixels.ndim != 4 or pixels.shape[1:] != (h, w, c):
+            raise PolicyError(f"{self.source}: {h} x {w} x {c} images (height, width, "
+                              f"channels) expected, got shape {pixels.shape}")
+        parts = {"pixels": pixels}
+        if layout.state_dim:
+            state = np.asarray(obs.get("state") if isinstance(obs, dict) else None,
+                               dtype=np.float32)
+            state = state[None] if single and state.ndim == 1 else state
+            if state.shape != (len(pixels), layout.state_dim):
+                raise PolicyError(f"{self.source}: a dict of 'state' ({layout.state_dim} "
+                                  f"numbers) and 'pixels' expected, got a state of shape "
+                                  f"{state.shape} beside {len(pixels)} images")
+            parts["state"] = state
+        return layout.flatten(parts), single
 
 
 # Options of a training run's envs that are not the policy's: the safety filter in the loop

@@ -4,16 +4,26 @@ A policy file is data from anywhere, so nothing is built from its metadata until
 metadata is consistent with itself, with the tensors' names and shapes (read from the
 file's header, before a tensor is loaded) and with the options the engine knows:
 
-* sizes within bounds: ``obs_dim`` up to :data:`MAX_OBS_DIM`, up to :data:`MAX_LAYERS`
-  hidden layers of up to :data:`MAX_WIDTH` units, up to :data:`MAX_ACTIONS` actions, so a
-  file that claims ``hidden = [40000, 40000]`` is refused before a 6 GB network is
-  allocated; the file itself at most :data:`MAX_FILE_BYTES`;
+* sizes within bounds: ``obs_dim`` up to :data:`MAX_OBS_DIM` (beside the camera images
+  of a pixel policy), up to :data:`MAX_LAYERS` hidden layers of up to :data:`MAX_WIDTH`
+  units, up to :data:`MAX_ACTIONS` actions, so a file that claims ``hidden = [40000,
+  40000]`` is refused before a 6 GB network is allocated; the file itself at most
+  :data:`MAX_FILE_BYTES`;
 * exactly the tensors the architecture needs (``actor.0.weight``, ``actor.0.bias``, ...,
-  ``obs_norm.mean``, ``obs_norm.var``), each of the shape it needs, floating point;
+  ``obs_norm.mean``, ``obs_norm.var``; for a pixel policy the image encoder's
+  ``actor.0.conv.*`` and ``actor.0.fc.*``, then the MLP's ``actor.1.*``), each of the
+  shape it needs, floating point;
 * the action space and the head agree (categorical over ``n`` discrete actions, tanh
   within finite ``low < high`` of a 1-D box);
-* ``env_kwargs`` only names options of :func:`smass_mj.options.engine_options` with
-  values it accepts;
+* ``env_kwargs`` only names options of :func:`smass_mj.options.engine_options` and the
+  camera's (``pixel_size``, ``pixel_camera``) with values they accept;
+* a pixel policy (``arch.encoder = "pixels"``, :mod:`smass_mj.algos.pixels`) says what
+  its observations hold, and its env options agree: ``arch.image`` is
+  ``[3, pixel_size, pixel_size]`` of a pixel observation, at least the encoder's
+  :data:`~smass_mj.algos.pixels.MIN_SIDE` px, ``arch.state_dim`` is 0 for the image alone
+  (``observation = "pixels"``) and the state's size otherwise, and ``obs_dim`` is
+  ``state_dim`` plus the image's numbers; a policy without the encoder has no pixel
+  observation;
 * the normaliser's ``clip`` and ``eps`` positive and finite, every weight finite and the
   variances not negative.
 
@@ -29,16 +39,20 @@ from typing import Any
 import torch
 
 from smass_mj.algos import ALGORITHMS
+from smass_mj.algos.pixels import MIN_SIDE, ObservationLayout, encoder_shapes, feature_dim
+from smass_mj.envs.pixels import CHANNELS, PIXEL_CHOICES, PIXEL_OPTIONS, split_options
 from smass_mj.errors import PolicyError
 from smass_mj.options import engine_options
+from smass_mj.render.camera import MAX_SIDE
 
-MAX_OBS_DIM = 4096
+MAX_OBS_DIM = 4096  # numbers beside the camera images
+MAX_IMAGE = CHANNELS * MAX_SIDE**2  # numbers of the largest camera image
 MAX_WIDTH = 4096
 MAX_LAYERS = 8
 MAX_ACTIONS = 1024
 MAX_FILE_BYTES = 512 * 2**20  # policy files and checkpoints
 HEADS = ("categorical", "tanh")
-ENV_OPTIONS = tuple(inspect.signature(engine_options).parameters)
+ENV_OPTIONS = (*inspect.signature(engine_options).parameters, *PIXEL_OPTIONS)
 
 
 def _fail(source: str, field: str, reason: str) -> PolicyError:
@@ -86,26 +100,85 @@ def check_action_space(source: str, space: Any) -> int:
 
 
 def check_env_kwargs(source: str, kwargs: Any) -> None:
-    """PolicyError unless ``kwargs`` are options engine_options accepts."""
+    """PolicyError unless ``kwargs`` are options engine_options and the camera accept
+    (the camera's name is checked against a scene's cameras when an env is made)."""
     kwargs = _table(source, "env_kwargs", kwargs)
     for key in kwargs:
         if key not in ENV_OPTIONS:
             raise _fail(source, f"env_kwargs.{key}", f"unknown env option (known: "
                         f"{', '.join(ENV_OPTIONS)})")
+    if "pixel_size" in kwargs:
+        _int(source, "env_kwargs.pixel_size", kwargs["pixel_size"], 8, MAX_SIDE)
+    if not isinstance(kwargs.get("pixel_camera", ""), str):
+        raise _fail(source, "env_kwargs.pixel_camera", f"must be a camera's name, got "
+                    f"{kwargs['pixel_camera']!r}")
     try:
-        engine_options(**kwargs)
+        engine_options(**split_options(kwargs)[0])
     except (TypeError, ValueError) as e:
         raise _fail(source, "env_kwargs", str(e).splitlines()[0][:200]) from None
 
 
-def expected_shapes(obs_dim: int, hidden: list[int], action_dim: int) -> dict[str, tuple]:
+def check_layout(source: str, meta: dict[str, Any]) -> ObservationLayout:
+    """The flat observation layout of a policy whose ``env_kwargs`` and ``action_space``
+    are valid: a vector of ``obs_dim`` numbers, or for ``arch.encoder = "pixels"`` the
+    state and camera images its env options give (PolicyError where they disagree)."""
+    arch = _table(source, "arch", meta.get("arch"))
+    kwargs = meta.get("env_kwargs", {})
+    _, spec = split_options(kwargs)
+    observation = kwargs.get("observation", "default")
+    if "encoder" not in arch:
+        if spec is not None:
+            raise _fail(source, "env_kwargs.observation", f"{observation!r} needs a pixel "
+                        "encoder (arch.encoder 'pixels')")
+        return ObservationLayout(_int(source, "obs_dim", meta.get("obs_dim"), 1, MAX_OBS_DIM))
+    if arch["encoder"] != "pixels":
+        raise _fail(source, "arch.encoder", f"must be 'pixels' (or absent), got "
+                    f"{arch['encoder']!r}")
+    if spec is None:
+        raise _fail(source, "env_kwargs.observation", f"a pixel encoder needs "
+                    f"{PIXEL_CHOICES}, got {observation!r}")
+    image = [CHANNELS, spec.size, spec.size]
+    if arch.get("image") != image:
+        raise _fail(source, "arch.image", f"must be {image} (channels and env_kwargs."
+                    f"pixel_size), got {arch.get('image')!r}")
+    if spec.size < MIN_SIDE:
+        raise _fail(source, "env_kwargs.pixel_size", f"{spec.size} px is smaller than the "
+                    f"encoder's {MIN_SIDE} px")
+    if spec.only and arch.get("state_dim") != 0:
+        raise _fail(source, "arch.state_dim", f"must be 0 for observation 'pixels' (the "
+                    f"image alone), got {arch.get('state_dim')!r}")
+    state_dim = 0 if spec.only else _int(source, "arch.state_dim", arch.get("state_dim"), 1,
+                                         MAX_OBS_DIM)
+    layout = ObservationLayout(state_dim, (CHANNELS, spec.size, spec.size))
+    obs_dim = _int(source, "obs_dim", meta.get("obs_dim"), 1, MAX_OBS_DIM + MAX_IMAGE)
+    if obs_dim != layout.dim:
+        raise _fail(source, "obs_dim", f"{obs_dim} differs from arch.state_dim + the image's "
+                    f"numbers = {layout.dim}")
+    return layout
+
+
+def expected_shapes(obs_dim: int, hidden: list[int], action_dim: int,
+                    layout: ObservationLayout | None = None) -> dict[str, tuple]:
     """The tensors (name -> shape) of an actor ``mlp(obs_dim, action_dim, hidden)`` and
-    its normaliser, as :func:`smass_mj.training.policy.policy_from_checkpoint` names them."""
-    dims = [obs_dim, *hidden, action_dim]
-    shapes: dict[str, tuple] = {"obs_norm.mean": (obs_dim,), "obs_norm.var": (obs_dim,)}
+    its normaliser, as :func:`smass_mj.training.policy.policy_from_checkpoint` names them;
+    with an image in ``layout``, of ``algos.pixels.network(layout, mlp(...))``: the
+    encoder (``actor.0.*``), the MLP on its features (``actor.1.*``) and a normaliser of
+    the state alone."""
+    if layout is None or layout.image is None:
+        return {"obs_norm.mean": (obs_dim,), "obs_norm.var": (obs_dim,),
+                **_mlp_shapes("actor.", [obs_dim, *hidden, action_dim])}
+    state = layout.state_dim
+    return {"obs_norm.mean": (state,), "obs_norm.var": (state,),
+            **{f"actor.0.{k}": v for k, v in encoder_shapes(layout).items()},
+            **_mlp_shapes("actor.1.", [feature_dim(layout), *hidden, action_dim])}
+
+
+def _mlp_shapes(prefix: str, dims: list[int]) -> dict[str, tuple]:
+    """The parameters of an :func:`smass_mj.algos.common.mlp` through widths ``dims``."""
+    shapes: dict[str, tuple] = {}
     for j in range(len(dims) - 1):
-        shapes[f"actor.{2 * j}.weight"] = (dims[j + 1], dims[j])
-        shapes[f"actor.{2 * j}.bias"] = (dims[j + 1],)
+        shapes[f"{prefix}{2 * j}.weight"] = (dims[j + 1], dims[j])
+        shapes[f"{prefix}{2 * j}.bias"] = (dims[j + 1],)
     return shapes
 
 
@@ -116,9 +189,10 @@ def check_policy(meta: Any, shapes: dict[str, tuple], source: str) -> None:
     if not isinstance(meta.get("algorithm"), str) or meta["algorithm"] not in ALGORITHMS:
         raise _fail(source, "algorithm", f"must be one of {', '.join(ALGORITHMS)}, got "
                     f"{meta.get('algorithm')!r}")
-    obs_dim = _int(source, "obs_dim", meta.get("obs_dim"), 1, MAX_OBS_DIM)
     n_actions = check_action_space(source, meta.get("action_space"))
     check_env_kwargs(source, meta.get("env_kwargs", {}))
+    layout = check_layout(source, meta)
+    obs_dim = layout.dim
     if not isinstance(meta.get("scenario"), str | None):
         raise _fail(source, "scenario", f"must be a string, got {meta.get('scenario')!r}")
     arch = _table(source, "arch", meta.get("arch"))
@@ -149,7 +223,7 @@ def check_policy(meta: Any, shapes: dict[str, tuple], source: str) -> None:
         v = norm.get(key)
         if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
             raise _fail(source, f"obs_norm.{key}", f"must be a positive finite number, got {v!r}")
-    _check_shapes(source, shapes, expected_shapes(obs_dim, hidden, n_actions))
+    _check_shapes(source, shapes, expected_shapes(obs_dim, hidden, n_actions, layout))
 
 
 def _check_shapes(source: str, shapes: dict[str, tuple], expected: dict[str, tuple]) -> None:

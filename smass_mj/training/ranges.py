@@ -19,7 +19,13 @@ Why the bounds that are not plain definitions are where they are:
 * ``env.timestep`` within 1e-4 .. 1 s and ``env.n_substeps`` 1 .. 100: the ship, sensor
   and contact bounds of :mod:`smass_mj.scenarios.limits` are stated for steps of this
   size (the engine checks the ship against its step again);
-* ``env.target_ship_obs`` at most 16, the most target ships a scenario may hold.
+* ``env.target_ship_obs`` at most 16, the most target ships a scenario may hold;
+* ``env.pixel_size`` 8 .. 512 px, the sides :class:`smass_mj.render.camera.ShipCamera`
+  renders, and a rollout's camera images (``num_envs * num_steps`` transitions of
+  channels x pixel_size^2 numbers) at most :data:`MAX_ROLLOUT_PIXELS` numbers: the
+  trainer holds each as float32 in its observation and final-observation buffers and in
+  an epoch's shuffled copy, 12 bytes or more, so 2**28 of them take 3.2 GB (the default
+  2048-transition rollout reaches that at 209 px), while 512 px would ask for 19 GB.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from smass_mj.errors import ConfigError
 
 MAX_ENVS = 4096
 MAX_ROLLOUT = 2**20  # transitions per update (num_envs * num_steps)
+MAX_ROLLOUT_PIXELS = 2**28  # camera image numbers per update (transitions x C x H x W)
 
 
 @dataclass(frozen=True)
@@ -96,6 +103,7 @@ RANGES: dict[str, Range] = {
     "env.n_substeps": Range(1, 100),
     "env.timestep": Range(1e-4, 1.0),
     "env.layout_pool": Range(1, 10**5),
+    "env.pixel_size": Range(8, 512),  # px, smass_mj.render.camera.MAX_SIDE
     "env.start_jitter[0]": Range(0.0, 10.0),  # position std, u
     "env.start_jitter[1]": Range(0.0, 180.0),  # heading std, deg
 }
@@ -123,6 +131,13 @@ def check_config(config: Any, where: str) -> None:
         raise ConfigError(f"{where}: algo.num_envs x algo.num_steps = {algo.num_envs} x "
                           f"{algo.num_steps} = {rollout} transitions per update, more than "
                           f"{MAX_ROLLOUT} (about 1.2 kB each); use fewer envs or steps")
+    image = getattr(config, "image_shape", None)
+    if image is not None and rollout * math.prod(image) > MAX_ROLLOUT_PIXELS:
+        raise ConfigError(f"{where}: algo.num_envs x algo.num_steps = {rollout} transitions "
+                          f"of {' x '.join(map(str, image))} camera images are "
+                          f"{rollout * math.prod(image)} numbers per update, more than "
+                          f"{MAX_ROLLOUT_PIXELS} (12 bytes each); use fewer envs or steps, "
+                          "or a smaller env.pixel_size")
     minibatches = getattr(algo, "num_minibatches", None)
     if minibatches is not None and rollout % minibatches:
         raise ConfigError(f"{where}: algo.num_minibatches = {minibatches} must divide the "
