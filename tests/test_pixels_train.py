@@ -118,7 +118,7 @@ def test_train_and_resume_with_pixels(pixel_run: Path) -> None:
 
 
 def random_head(source: Path, out: Path) -> tuple[Path, torch.Tensor]:
-    """``source`` with its last layer's weights drawn at random (and them): a policy
+    """``source`` with its last layer's weights drawn at random, and those weights: a policy
     whose greedy action changes with what it sees (the trained one's logits are near
     uniform after a few updates)."""
     with safe_open(str(source), "pt") as f:
@@ -159,6 +159,10 @@ def test_the_exported_policy_acts_as_the_trainers_actor(pixel_run: Path, scenari
         blind = x.clone()
         blind[:, layout.state_dim:] = 0.0  # the images matter to the rebuilt actor
         assert not torch.allclose(policy.net(blind), logits)
+    greedy = logits.argmax(-1).numpy()
+    np.testing.assert_array_equal(policy.act(obs), greedy)
+    np.testing.assert_array_equal(load_policy(pixel_run / "best.pt").act(obs), greedy)
+
     # the same with a random last layer, whose greedy actions differ from env to env
     path, weight = random_head(pixel_run / "policy.safetensors", tmp_path / "r.safetensors")
     policy = load_policy(path)
@@ -194,28 +198,6 @@ def test_the_exported_policy_acts_as_the_trainers_actor(pixel_run: Path, scenari
     plain.close()
 
 
-    # the same with a random last layer, whose greedy actions differ from env to env
-    path, weight = random_head(pixel_run / "policy.safetensors", tmp_path / "r.safetensors")
-    policy = load_policy(path)
-    with torch.no_grad():
-        agent.actor[1][4].weight.copy_(weight)
-        greedy = agent.actor(x).argmax(-1).numpy()
-    assert len(set(greedy.tolist())) > 1
-    np.testing.assert_array_equal(policy.act(obs), greedy)
-    np.testing.assert_array_equal(policy.act(flat), greedy)
-    one = policy.act({"state": obs["state"][2], "pixels": obs["pixels"][2]})
-    assert np.ndim(one) == 0 and int(one) == greedy[2]
-    # sampled from the same uniforms: the same actions only if the logits are the same
-    many = {key: np.repeat(batch, 50, axis=0) for key, batch in obs.items()}
-    torch.manual_seed(1)
-    sampled = policy.act(many, deterministic=False)
-    torch.manual_seed(1)
-    with torch.no_grad():
-        logits = agent.actor(x.repeat_interleave(50, dim=0))
-    expected = torch.distributions.Categorical(logits=logits).sample().numpy()
-    np.testing.assert_array_equal(sampled, expected)
-    assert len(set(sampled.tolist())) > 2
-    envs.close()
 def gymnasium_episode(policy_path: Path, scenario: Path, seed: int) -> tuple[float, int, list]:
     """The return, steps and actions of the exported policy's episode in ShipEnv."""
     policy = load_policy(policy_path)
