@@ -25,7 +25,7 @@ from smass_mj.errors import ScenarioError
 from smass_mj.params import RewardParams, SensorParams, ShipParams
 from smass_mj.scenarios import limits as lim
 from smass_mj.scenarios.environment import EnvironmentRanges, parse_environment_ranges
-from smass_mj.scenarios.feasibility import reachable
+from smass_mj.scenarios.feasibility import can_escape, reachable
 from smass_mj.scenarios.schema import (
     Arena,
     Box,
@@ -39,9 +39,11 @@ from smass_mj.scenarios.schema import (
     parse_ship,
 )
 
+MAX_ESCAPE_HORIZON = 60.0  # s: the escape check's five tracks cost up to 6000 clearances
 GENERATOR_KEYS = {"cylinders", "boxes", "bays", "arena_size", "radius", "half_size",
                   "box_thickness", "bay_width", "bay_depth", "targets", "target_distance",
-                  "clearance", "corridor", "target_radius", "wall_margin", "max_tries"}
+                  "clearance", "corridor", "target_radius", "wall_margin", "max_tries",
+                  "escape_horizon"}
 
 
 class LayoutGenerator(abc.ABC):
@@ -108,6 +110,10 @@ class RandomLayout(LayoutGenerator):
             their opening toward the leg's start (+-60 deg): concave traps a ship must sail
             around rather than into. bay_width, bay_depth: (min, max) inner size.
         wall_margin: the least distance from the arena frame to the start and targets.
+        escape_horizon: also reject layouts whose start leaves the ship no room to
+            manoeuvre: where no steady rudder command keeps the hull clear for this long
+            (s; :func:`smass_mj.scenarios.feasibility.can_escape`), as when an obstacle
+            lies nearer ahead than the ship's advance. 0: no such check.
         environment: the sea and sensors, whose numbers may be ranges drawn per layout
             (and per episode in the engine); still water by default.
     """
@@ -128,6 +134,7 @@ class RandomLayout(LayoutGenerator):
     clearance: float = 0.3
     corridor: float = 0.6
     wall_margin: float = 1.0
+    escape_horizon: float = 0.0
     max_tries: int = 200
     ship: ShipParams = field(default_factory=ShipParams)
     sensor: SensorParams = field(default_factory=SensorParams)
@@ -170,6 +177,8 @@ class RandomLayout(LayoutGenerator):
                      f"arena of {self.arena_size[0]:g} x {self.arena_size[1]:g} u (it must "
                      "be below half the shorter side)")
         lim.within(src, g + "corridor", self.corridor, 0.0, 1.0, "", "a probability")
+        lim.within(src, g + "escape_horizon", self.escape_horizon, 0.0, MAX_ESCAPE_HORIZON,
+                   "s", "escape horizon")
         lim.check_tries(src, g + "max_tries", self.max_tries)
         lim.check_time_limit(src, self.time_limit)
         lim.check_params(self.ship, self.sensor, self.reward, src)
@@ -204,7 +213,9 @@ class RandomLayout(LayoutGenerator):
                 reward=self.reward, time_limit=self.time_limit,
                 description=self.description, tags=self.tags, source=self.source,
             )
-            if self._clear(sc) and reachable(sc, self.clearance, resolution=0.1):
+            if (self._clear(sc)
+                    and (self.escape_horizon == 0.0 or can_escape(sc, self.escape_horizon))
+                    and reachable(sc, self.clearance, resolution=0.1)):
                 return replace(sc, environment=self.environment.sample(rng))
         raise ScenarioError(f"{self.source}: generator: no feasible layout in "
                             f"{self.max_tries} tries; loosen the parameters")
@@ -298,6 +309,7 @@ def parse_generator(data: Mapping[str, Any], source: str, default_name: str) -> 
         clearance=g.number("clearance", defaults.clearance, nonnegative=True),
         corridor=g.number("corridor", defaults.corridor, nonnegative=True),
         wall_margin=g.number("wall_margin", defaults.wall_margin, nonnegative=True),
+        escape_horizon=g.number("escape_horizon", defaults.escape_horizon, nonnegative=True),
         max_tries=g.integer("max_tries", defaults.max_tries, minimum=1),
         ship=parse_ship(r.sub("ship")),
         sensor=parse_params(r.sub("sensor"), SensorParams, SensorParams(), {}),

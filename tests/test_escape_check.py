@@ -1,0 +1,96 @@
+"""The generators' escape check (``escape_horizon``; smass_mj/scenarios/feasibility.py
+``can_escape``): a start where no steady rudder command keeps the hull clear is refused,
+and the check agrees with what the simulated ship does."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smass_mj.envs import ShipEnv
+from smass_mj.errors import ScenarioError
+from smass_mj.scenarios import Arena, Box, Scenario, Target, load
+from smass_mj.scenarios.feasibility import can_escape
+from smass_mj.scenarios.generator import RandomLayout
+
+HORIZON = 3.0  # s, the train-* layouts' escape_horizon
+
+
+def wall_ahead(distance: float, offset: float = 0.0) -> Scenario:
+    """The ship at the origin heading +x; a thin wall 3 u long across its heading whose
+    near face is ``distance`` u ahead, its centre ``offset`` u to port."""
+    wall = Box(distance + 0.1, offset, 0.1, 1.5)
+    return Scenario(name="wall", arena=Arena(-10, 10, -10, 10), start_x=0.0, start_y=0.0,
+                    start_heading=0.0, targets=(Target(8.0, 0.0),), obstacles=(wall,))
+
+
+def collides_whatever_it_steers(sc: Scenario, seconds: float = HORIZON) -> bool:
+    """Every one of the five discrete rudder commands, held from the start, collides."""
+    for action in range(5):
+        env = ShipEnv(sc, start_jitter=(0.0, 0.0))
+        env.reset(seed=0)
+        hit = False
+        for _ in range(round(seconds / env.engine.dt)):
+            _, _, terminated, truncated, info = env.step(action)
+            hit = hit or info["collision"]
+            if terminated or truncated:
+                break
+        env.close()
+        if not hit:
+            return False
+    return True
+
+
+def test_a_wall_nearer_than_the_advance_fails_and_the_ship_agrees() -> None:
+    near = wall_ahead(0.6)
+    assert not can_escape(near, HORIZON)
+    assert collides_whatever_it_steers(near)
+
+
+def test_a_wall_beyond_the_advance_passes_and_the_ship_agrees() -> None:
+    far = wall_ahead(2.5)
+    assert can_escape(far, HORIZON)
+    assert not collides_whatever_it_steers(far)
+
+
+def test_an_obstacle_off_the_bow_leaves_a_way_out() -> None:
+    # the wall ends 0.3 u to port of the track: straight on or to starboard clears it
+    sc = wall_ahead(0.6, offset=1.8)
+    assert can_escape(sc, HORIZON)
+    assert not collides_whatever_it_steers(sc)
+
+
+def test_a_longer_horizon_is_stricter() -> None:
+    sc = wall_ahead(2.5)
+    verdicts = [can_escape(sc, h) for h in (0.5, 3.0, 30.0)]
+    assert verdicts == sorted(verdicts, reverse=True)  # once refused, refused for longer
+
+
+def test_generated_layouts_pass_it_and_differ_only_where_it_refuses() -> None:
+    checked = load("train-walls")
+    assert isinstance(checked, RandomLayout) and checked.escape_horizon == HORIZON
+    unchecked = RandomLayout(**{**checked.__dict__, "escape_horizon": 0.0})
+    refused = 0
+    for k in range(40):
+        seed = np.random.SeedSequence([7, k])
+        a, b = checked.sample(seed), unchecked.sample(seed)
+        assert can_escape(a, HORIZON)
+        if can_escape(b, HORIZON):  # the first draw passed: the same layout
+            assert (a.start_x, a.start_y, a.obstacles) == (b.start_x, b.start_y, b.obstacles)
+        else:
+            refused += 1
+    assert refused > 0  # train-walls without the check draws such starts
+
+
+@pytest.mark.parametrize("value, words", [("-1.0", "must not be negative"),
+                                          ("100.0", "between 0 and 60 s"),
+                                          ('"long"', "expected a number")])
+def test_bad_escape_horizon_is_a_one_line_error(tmp_path: Path, value: str, words: str
+                                                ) -> None:
+    path = tmp_path / "g.toml"
+    path.write_text(f'name = "g"\n[generator]\ncylinders = 2\nescape_horizon = {value}\n')
+    with pytest.raises(ScenarioError, match="generator.escape_horizon") as err:
+        load(path)
+    assert words in str(err.value) and "\n" not in str(err.value)
