@@ -8,7 +8,8 @@ The validation layouts in a uniform current from four directions (the episodes o
 filter assuming still water (``drift_gain`` 0) and with the filter as
 ``scenarios/data/safety.toml`` sets it (the drift observer on). Prints success,
 collision and timeout rates and the filter's interventions per episode, per policy and
-filter setting, over the same episodes.
+filter setting, over the same episodes; the JSON also lists each collision (layout and
+current direction in the scenario's name, episode, time after the start in s).
 """
 
 from __future__ import annotations
@@ -54,11 +55,14 @@ def main(argv: list[str] | None = None) -> int:
                 actor = StillWaterShield(actor)
             elif setting == "drift observer":
                 actor = Shielded(actor)
-            s = summary(run(scenarios, actor, episodes=args.episodes, seed=args.seed).records)
+            records = run(scenarios, actor, episodes=args.episodes, seed=args.seed).records
+            s = summary(records)
             rows.append({"policy": name, "filter": setting, "episodes": s["episodes"],
                          "success": s["success_rate"], "collision": s["collision_rate"],
                          "timeout": s["timeout_rate"],
-                         "interventions": s["mean_shield_interventions"]})
+                         "interventions": s["mean_shield_interventions"],
+                         "collisions": [{"scenario": r.scenario, "episode": r.episode,
+                                         "time": r.time} for r in records if r.collision]})
             print(f"| {name} | {setting} | {s['episodes']} | {s['success_rate']:.1%} | "
                   f"{s['collision_rate']:.1%} | {s['timeout_rate']:.1%} | "
                   f"{s['mean_shield_interventions']:.1f} |", flush=True)
