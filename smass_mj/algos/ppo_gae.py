@@ -112,6 +112,24 @@ def sample_actions(logits: np.ndarray) -> np.ndarray:
     return np.minimum((cdf < u).sum(axis=1), logits.shape[1] - 1)
 
 
+def update_diagnostics(losses: list[torch.Tensor], ratios: list[torch.Tensor],
+                       clip_coef: float) -> dict[str, float]:
+    """An update's losses and ratio statistics, averaged over every minibatch of every
+    epoch (equal sizes, so the mean over all samples): the (actor, critic, entropy) rows
+    of ``losses``, approx KL(old || new) = E[(r - 1) - log r] and the fraction of samples
+    whose ratio r was clipped, from the per-minibatch log-ratios ``ratios``."""
+    nan = float("nan")
+    actor_l, critic_l, entropy_l = torch.stack(losses).mean(0).tolist() if losses else [nan] * 3
+    approx_kl = clip_frac = nan
+    if ratios:
+        log_r = torch.cat(ratios)
+        r = log_r.exp()
+        approx_kl = ((r - 1) - log_r).mean().item()
+        clip_frac = ((r - 1).abs() > clip_coef).float().mean().item()
+    return {"actor_loss": actor_l, "critic_loss": critic_l, "entropy": entropy_l,
+            "approx_kl": approx_kl, "clip_frac": clip_frac}
+
+
 def filter_choices(infos: dict[str, Any]) -> np.ndarray:
     """(N,) the action the safety filter applied in place of the policy's at this step,
     -1 where it kept it; for the sub-envs whose episode ended, from the ended episode's
@@ -317,24 +335,12 @@ class Trainer:
                     losses.append(torch.stack([actor_loss, critic_loss, entropy]))
                     ratios.append(log_ratio.detach())
         self.updates += 1
-        # diagnostics, averaged over every minibatch of every epoch (equal sizes, so the
-        # mean over all samples): approx KL(old || new) = E[(r - 1) - log r], and the
-        # fraction of samples whose ratio r was clipped
-        nan = float("nan")
-        actor_l, critic_l, entropy_l = torch.stack(losses).mean(0).tolist() if losses else [nan] * 3
-        approx_kl = clip_frac = nan
-        if ratios:
-            log_r = torch.cat(ratios)
-            r = log_r.exp()
-            approx_kl = ((r - 1) - log_r).mean().item()
-            clip_frac = ((r - 1).abs() > cfg.clip_coef).float().mean().item()
-        log = {"actor_loss": actor_l, "critic_loss": critic_l, "entropy": entropy_l,
-               "approx_kl": approx_kl, "clip_frac": clip_frac}
-        explained = explained_variance(b_values, b_returns)
+        log = update_diagnostics(losses, ratios, cfg.clip_coef)
+        log["explained_variance"] = explained_variance(b_values, b_returns)
         if imitate:
             log |= {"shield_rate": float((filter_np >= 0).mean()),
                     "imitation_loss": torch.stack(imitation_l).mean().item()}
-        return log | {"explained_variance": explained}
+        return log
 
     def acting_policy(self) -> Any:
         """The actor's logits as a function of normalised flat observations (B, obs_dim),
