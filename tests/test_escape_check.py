@@ -63,9 +63,9 @@ def test_an_obstacle_off_the_bow_leaves_a_way_out() -> None:
 
 
 def test_a_longer_horizon_is_stricter() -> None:
-    sc = wall_ahead(2.5)
-    verdicts = [can_escape(sc, h) for h in (0.5, 3.0, 30.0)]
-    assert verdicts == sorted(verdicts, reverse=True)  # once refused, refused for longer
+    # 0.5 s is 0.25 u of track, short of the wall 0.6 u ahead; 3 s and 30 s reach it
+    sc = wall_ahead(0.6)
+    assert [can_escape(sc, h) for h in (0.5, 3.0, 30.0)] == [True, False, False]
 
 
 def test_generated_layouts_pass_it_and_differ_only_where_it_refuses() -> None:
