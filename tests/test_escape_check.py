@@ -12,7 +12,7 @@ import pytest
 from smass_mj.envs import ShipEnv
 from smass_mj.errors import ScenarioError
 from smass_mj.scenarios import Arena, Box, Scenario, Target, load
-from smass_mj.scenarios.feasibility import can_escape
+from smass_mj.scenarios.feasibility import can_escape, escape_clearance, steady_turn_clearance
 from smass_mj.scenarios.generator import RandomLayout
 
 HORIZON = 3.0  # s, the train-* layouts' escape_horizon
@@ -60,6 +60,37 @@ def test_an_obstacle_off_the_bow_leaves_a_way_out() -> None:
     sc = wall_ahead(0.6, offset=1.8)
     assert can_escape(sc, HORIZON)
     assert not collides_whatever_it_steers(sc)
+
+
+def test_amidships_runs_straight_at_the_wall() -> None:
+    # rudder amidships: the track is the heading line, so the nearest point is the last,
+    # the wall's near face minus the run U x horizon
+    sc = wall_ahead(2.5)
+    run = sc.ship.speed * 2.0
+    assert steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.0, 2.0) == pytest.approx(2.5 - run,
+                                                                               abs=0.03)
+    # stop_below ends the track as soon as it comes that close
+    stopped = steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.0, 20.0, stop_below=1.0)
+    assert 0.9 < stopped < 1.0
+
+
+def test_turning_away_keeps_more_room_than_running_on() -> None:
+    sc = wall_ahead(1.5)
+    straight = steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.0, HORIZON)
+    hard = steady_turn_clearance(sc, 0.0, 0.0, 0.0, sc.ship.rudder_limit, HORIZON)
+    assert hard > straight
+    assert escape_clearance(sc, 0.0, 0.0, 0.0, HORIZON) >= hard
+    # the same pose turned away from the wall: amidships only opens the 1.5 u it starts with
+    assert escape_clearance(sc, 0.0, 0.0, np.pi, HORIZON) == pytest.approx(1.5, abs=0.03)
+
+
+def test_can_escape_is_escape_clearance_against_the_hull() -> None:
+    ship = wall_ahead(1.0).ship
+    half_hull = ship.length / 2 + ship.beam / 2
+    for d in (0.6, 1.0, 1.4, 2.5):
+        sc = wall_ahead(d)
+        assert can_escape(sc, HORIZON) == (escape_clearance(sc, 0.0, 0.0, 0.0, HORIZON)
+                                           >= half_hull)
 
 
 def test_a_longer_horizon_is_stricter() -> None:

@@ -106,43 +106,66 @@ def reachable(sc: Scenario, clearance: float, resolution: float = 0.05) -> bool:
 ESCAPE_RUDDER = (1.0, 0.5, 0.0, -0.5, -1.0)  # the escape check's commands, x rudder_limit
 
 
+def steady_turn_clearance(sc: Scenario, x: float, y: float, psi: float, command: float,
+                          horizon: float, dt: float = 0.05, stop_below: float = -math.inf
+                          ) -> float:
+    """The smallest distance (u) from the hull centre to any surface along the track of a
+    steady rudder ``command`` (rad, port negative) held for ``horizon`` (s) from the pose
+    ``x``, ``y`` (u), ``psi`` (rad, CCW from +x) at the speed U, rudder amidships and no
+    yaw rate at the start.
+
+    The rudder moves toward ``command`` at the steering gear's rate; the heading follows
+    the first-order Nomoto model ``T r' + r = K delta`` (the ship's linear model, the one
+    the safety filter predicts with; an MMG hull's K and T are its linear approximation).
+    The track stops as soon as the distance falls below ``stop_below``.
+    """
+    ship = sc.ship
+    decay = math.exp(-dt / ship.T)
+    step = ship.rudder_rate * dt  # inf: the ideal rudder
+    r = delta = t = 0.0
+    nearest = math.inf
+    while t < horizon:
+        delta = min(delta + step, command) if command >= delta else max(delta - step, command)
+        steady = ship.K * delta
+        r = steady + (r - steady) * decay  # exact for the rudder held over the step
+        psi += r * dt
+        x += ship.speed * math.cos(psi) * dt
+        y += ship.speed * math.sin(psi) * dt
+        t += dt
+        nearest = min(nearest, sc.clearance(x, y))
+        if nearest < stop_below:
+            break
+    return nearest
+
+
+def escape_clearance(sc: Scenario, x: float, y: float, psi: float, horizon: float,
+                     dt: float = 0.05) -> float:
+    """The largest :func:`steady_turn_clearance` (u) of the five escape commands (hard
+    over, half and amidships to either side: ``ESCAPE_RUDDER`` x ``ship.rudder_limit``)
+    from the pose ``x``, ``y``, ``psi``: about the most room steering can keep over
+    ``horizon`` (s) from there. A lower bound on what the best steering keeps only up to
+    the sequences of commands that are not steady."""
+    return max(steady_turn_clearance(sc, x, y, psi, f * sc.ship.rudder_limit, horizon, dt)
+               for f in ESCAPE_RUDDER)
+
+
 def can_escape(sc: Scenario, horizon: float, dt: float = 0.05) -> bool:
     """Whether some steady rudder command keeps the ship clear for ``horizon`` (s) from
     its start.
 
-    From the start pose (the scenario's heading, or facing the first target) at the speed
-    U, each of five commands (hard over, half and amidships to either side: ``ESCAPE_RUDDER``
-    x ``ship.rudder_limit``) is put on at the steering gear's rate and held; the heading
-    follows the first-order Nomoto model ``T r' + r = K delta`` (the ship's linear model,
-    the one the safety filter predicts with; an MMG hull's K and T are its linear
-    approximation). True when one of these tracks keeps the hull centre half a length
-    plus half a beam from every surface (the hull clear of it) for ``horizon``. An
-    obstacle nearer ahead than the ship's advance (about U T + U / (K delta_max), 1.2 u
-    for the paper's ship) fails it: a collision is then all but certain however the ship
-    steers, while the geometric check (:func:`reachable`) still finds a path.
+    From the start pose (the scenario's heading, or facing the first target), each of the
+    five escape commands (:func:`escape_clearance`) is tracked by
+    :func:`steady_turn_clearance`. True when one of these tracks keeps the hull centre
+    half a length plus half a beam from every surface (the hull clear of it) for
+    ``horizon``. An obstacle nearer ahead than the ship's advance (about
+    U T + U / (K delta_max), 1.2 u for the paper's ship) fails it: a collision is then all
+    but certain however the ship steers, while the geometric check (:func:`reachable`)
+    still finds a path.
     """
-    ship = sc.ship
-    need = ship.length / 2 + ship.beam / 2
-    decay = math.exp(-dt / ship.T)
-    step = ship.rudder_rate * dt  # inf: the ideal rudder
-    for fraction in ESCAPE_RUDDER:
-        command = fraction * ship.rudder_limit
-        x, y, psi = sc.start_x, sc.start_y, sc.heading0
-        r = delta = t = 0.0
-        while t < horizon:
-            delta = min(delta + step, command) if command >= delta else max(delta - step,
-                                                                            command)
-            steady = ship.K * delta
-            r = steady + (r - steady) * decay  # exact for the rudder held over the step
-            psi += r * dt
-            x += ship.speed * math.cos(psi) * dt
-            y += ship.speed * math.sin(psi) * dt
-            t += dt
-            if sc.clearance(x, y) < need:
-                break
-        else:
-            return True
-    return False
+    need = sc.ship.length / 2 + sc.ship.beam / 2
+    return any(steady_turn_clearance(sc, sc.start_x, sc.start_y, sc.heading0,
+                                     f * sc.ship.rudder_limit, horizon, dt, stop_below=need)
+               >= need for f in ESCAPE_RUDDER)
 
 
 def check_feasible(sc: Scenario) -> None:
@@ -154,5 +177,5 @@ def check_feasible(sc: Scenario) -> None:
                             f"{clear:g} u) joins the start and every target in order")
 
 
-__all__ = ["VALIDATION_RESOLUTION", "can_escape", "cell", "check_feasible", "grid_axes",
-           "reachable"]
+__all__ = ["VALIDATION_RESOLUTION", "can_escape", "cell", "check_feasible", "escape_clearance",
+           "grid_axes", "reachable", "steady_turn_clearance"]
