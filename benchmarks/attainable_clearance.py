@@ -42,10 +42,10 @@ def measure(suite: str, policy: str, count: int, horizon: float, threshold: floa
         x, y = (float(v) for v in traj.position[0][:2])
         bound = escape_clearance(rec.layout, x, y, float(traj.heading[0]), horizon)
         clear = np.asarray(traj.clearance)
-        first = int(np.argmin(clear))
+        closest = int(np.argmin(clear))
         rows.append({"scenario": rec.scenario, "episode": rec.episode,
                      "min_clearance": float(rec.min_clearance),
-                     "time_of_min": float(traj.time[first]),
+                     "time_of_min": float(traj.time[closest]),
                      "escape_clearance": bound, "outcome": rec.outcome})
     below = [r for r in rows if r["min_clearance"] < threshold]
     forced = [r for r in below if r["escape_clearance"] < threshold]

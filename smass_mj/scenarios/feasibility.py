@@ -143,8 +143,8 @@ def escape_clearance(sc: Scenario, x: float, y: float, psi: float, horizon: floa
     """The largest :func:`steady_turn_clearance` (u) of the five escape commands (hard
     over, half and amidships to either side: ``ESCAPE_RUDDER`` x ``ship.rudder_limit``)
     from the pose ``x``, ``y``, ``psi``: about the most room steering can keep over
-    ``horizon`` (s) from there. A lower bound on what the best steering keeps only up to
-    the sequences of commands that are not steady."""
+    ``horizon`` (s) from there. The best steering keeps at least this much; a sequence of
+    commands that are not steady can keep a little more."""
     return max(steady_turn_clearance(sc, x, y, psi, f * sc.ship.rudder_limit, horizon, dt)
                for f in ESCAPE_RUDDER)
 
