@@ -4,7 +4,7 @@ encounter generator; env9-colregs's encounters (paper Fig. 34)."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
@@ -346,3 +346,15 @@ def test_observed_duty_follows_the_latched_encounter_of_each_ship() -> None:
     # both duties were seen
     assert seen & {Encounter.HEAD_ON, Encounter.OVERTAKING, Encounter.CROSSING_GIVE_WAY}
     assert seen & {Encounter.CROSSING_STAND_ON, Encounter.OVERTAKEN}
+
+
+def test_the_colregs_training_layouts_are_the_random_encounters() -> None:
+    """train-colregs draws random-encounters' layouts; only its reward (and name) differ."""
+    train, held = load("train-colregs"), load("random-encounters")
+    keep = {"name", "description", "reward", "source"}
+    for f in fields(held):
+        if f.name not in keep:
+            assert getattr(train, f.name) == getattr(held, f.name), f.name
+    assert train.reward.ship_proximity > 0.0 == held.reward.ship_proximity
+    a, b = (g.sample(np.random.SeedSequence([0, 3])) for g in (train, held))
+    assert a.target_ships == b.target_ships and a.obstacles == b.obstacles
