@@ -355,6 +355,7 @@ def test_the_colregs_training_layouts_are_the_random_encounters() -> None:
     for f in fields(held):
         if f.name not in keep:
             assert getattr(train, f.name) == getattr(held, f.name), f.name
-    assert train.reward.ship_proximity > 0.0 == held.reward.ship_proximity
+    assert train.reward.ship_proximity > 0.0
+    assert held.reward.ship_proximity == 0.0
     a, b = (g.sample(np.random.SeedSequence([0, 3])) for g in (train, held))
     assert a.target_ships == b.target_ships and a.obstacles == b.obstacles

@@ -27,9 +27,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from smass_mj.options import DISCRETE_RUDDER_DEG
-from smass_mj.safety.hulls import capsule
+from smass_mj.safety.hulls import capsule, point_to_hull
 from smass_mj.scenarios.schema import Scenario
 
 MANOEUVRE_RUDDER_DEG = tuple(d for d in DISCRETE_RUDDER_DEG if d != 0.0)  # port negative
@@ -70,32 +71,37 @@ def track_clearances(sc: Scenario, x: float, y: float, psi: float, on: np.ndarra
     if not (horizon > 0.0 and dt > 0.0):
         raise ValueError(f"horizon and dt must be positive, got {horizon}, {dt}")
     ship = sc.ship
-    on_step, off_step = np.rint(on / dt), np.rint(off / dt)
-    n = command.shape[0]
     half, radius = capsule(ship.length, ship.beam)
-    ts = np.array([(s.x, s.y, s.heading, s.speed) for s in sc.target_ships])
-    cos_t, sin_t = np.cos(ts[:, 2]), np.sin(ts[:, 2])
-    ox, oy = np.full(n, x), np.full(n, y)
-    heading = np.full(n, psi)
-    r, delta = np.zeros(n), np.zeros(n)
-    decay, step = math.exp(-dt / ship.T), ship.rudder_rate * dt
-    nearest = np.full(n, np.inf)
-    for k in range(int(round(horizon / dt))):
-        want = np.where((k >= on_step) & (k < off_step), command, 0.0)
-        delta = np.clip(want, delta - step, delta + step)
-        steady = ship.K * -delta  # a starboard (positive) rudder turns clockwise
-        r = steady + (r - steady) * decay  # exact for the rudder held over the step
-        heading = heading + r * dt
-        ox = ox + ship.speed * np.cos(heading) * dt
-        oy = oy + ship.speed * np.sin(heading) * dt
-        tx = ts[:, 0] + ts[:, 3] * cos_t * (k + 1) * dt
-        ty = ts[:, 1] + ts[:, 3] * sin_t * (k + 1) * dt
-        ax, ay = tx - half * cos_t, ty - half * sin_t  # each hull's axis ends, (K,)
-        ex, ey = 2.0 * half * cos_t, 2.0 * half * sin_t
-        px, py = ox[:, None] - ax, oy[:, None] - ay  # (M, K)
-        along = np.clip((px * ex + py * ey) / max(4.0 * half * half, 1e-12), 0.0, 1.0)
-        gap = np.hypot(px - along * ex, py - along * ey) - radius
-        nearest = np.minimum(nearest, np.maximum(gap.min(axis=1), 0.0))
+    ships = np.array([(s.x, s.y, s.heading, s.speed) for s in sc.target_ships])
+    return _tracks(x, y, psi, np.rint(on / dt), np.rint(off / dt),
+                   np.asarray(command, dtype=float), int(round(horizon / dt)), dt, ship.K,
+                   ship.T, ship.speed, ship.rudder_rate, ships, half, radius)
+
+
+@njit(cache=True)
+def _tracks(x: float, y: float, psi: float, on_step: np.ndarray, off_step: np.ndarray,
+            command: np.ndarray, steps: int, dt: float, K: float, T: float, speed: float,
+            rudder_rate: float, ships: np.ndarray, half: float, radius: float) -> np.ndarray:
+    """:func:`track_clearances` for commands held from step ``on_step`` to ``off_step``;
+    ``ships`` (K, 4): each target ship's start x, y, heading and speed."""
+    decay, step = math.exp(-dt / T), rudder_rate * dt
+    nearest = np.full(command.shape[0], np.inf)
+    for m in range(command.shape[0]):
+        ox, oy, heading, r, delta = x, y, psi, 0.0, 0.0
+        for k in range(steps):
+            want = command[m] if on_step[m] <= k < off_step[m] else 0.0
+            delta = min(max(want, delta - step), delta + step)
+            steady = K * -delta  # a starboard (positive) rudder turns clockwise
+            r = steady + (r - steady) * decay  # exact for the rudder held over the step
+            heading += r * dt
+            ox += speed * math.cos(heading) * dt
+            oy += speed * math.sin(heading) * dt
+            for j in range(ships.shape[0]):
+                travelled = ships[j, 3] * (k + 1) * dt
+                tx = ships[j, 0] + travelled * math.cos(ships[j, 2])
+                ty = ships[j, 1] + travelled * math.sin(ships[j, 2])
+                gap = point_to_hull(ox, oy, tx, ty, ships[j, 2], half, radius)
+                nearest[m] = min(nearest[m], max(gap, 0.0))
     return nearest
 
 
