@@ -200,6 +200,31 @@ def test_an_unwritable_output_is_refused_before_any_episode(tmp_path: Path, argv
     assert sorted(tmp_path.rglob("*")) == before
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_writability_is_tried_not_read_from_permission_bits(tmp_path: Path, capsys) -> None:
+    """Root passes every permission check, yet nothing can be created in /proc: the refusal
+    comes from trying, before the work, and an existing file is left as it is."""
+    from smass_mj.cli.outputs import check_dir, check_file
+
+    with pytest.raises(ValueError, match=r"--json /proc/smass-mj-x/r.json: cannot write in /proc"):
+        check_file(Path("/proc/smass-mj-x/r.json"), "--json")
+    with pytest.raises(ValueError, match="cannot write in /proc"):
+        check_dir(Path("/proc/smass-mj-run"), "--out")
+    assert "cannot write in /proc" in one_line_exit_2(
+        ["eval", "env1", "--policy", "scripted", "--json", "/proc/smass-mj-x.json"], capsys)
+    kept = tmp_path / "kept.json"
+    kept.write_text("{}")
+    stat = kept.stat()
+    check_file(kept, "--json")
+    check_dir(tmp_path, "--out")
+    assert kept.read_text() == "{}" and kept.stat().st_mtime_ns == stat.st_mtime_ns
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.json"]
+
+
+def test_an_unknown_suite_lists_every_suite(capsys) -> None:
+    assert "robustness" in one_line_exit_2(["suite", "nosuch"], capsys)
+
+
 # --- 13: the smaller items --------------------------------------------------------------------
 
 

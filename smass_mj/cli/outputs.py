@@ -4,7 +4,10 @@ A command checks every path it will write (``--json``, ``--markdown``, ``--plot`
 ``--out``, ``--videos``, ...) before it loads a policy or runs an episode, so a typo costs
 nothing: :func:`check_file` and :func:`check_dir` refuse a file path that is a directory,
 a directory path that is a file, and a path under a file or an unwritable directory.
-Missing parent directories are fine (the commands create them).
+Writability is tried, not inferred from permission bits (which say yes to root on a
+read-only or virtual file system): an existing file is opened for appending, and a
+directory gets a temporary file that is removed at once. Missing parent directories are
+fine (the commands create them).
 
 :func:`safe_stem` turns a name from data (a scenario's) into a file name's stem that
 stays inside the directory it is joined to.
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import os
 import re
+import tempfile
 from pathlib import Path
 
 _UNSAFE = re.compile(r"[^\w.+-]+")
@@ -28,8 +32,18 @@ def _writable_ancestor(path: Path, option: str) -> None:
         parent = parent.parent
     if not parent.is_dir():
         raise ValueError(f"{option} {path}: {parent} is not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{option} {path}: cannot write in {parent} (permission denied)")
+    _try_directory(parent, path, option)
+
+
+def _try_directory(directory: Path, path: Path, option: str) -> None:
+    """Create and remove a temporary file in ``directory``; ValueError if it cannot."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".smass-mj-probe-", dir=directory)
+    except OSError as e:
+        raise ValueError(f"{option} {path}: cannot write in {directory} "
+                         f"({e.strerror or e})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def check_file(path: Path | None, option: str, suffixes: tuple[str, ...] = ()) -> None:
@@ -38,10 +52,16 @@ def check_file(path: Path | None, option: str, suffixes: tuple[str, ...] = ()) -
         return
     if path.is_dir():
         raise ValueError(f"{option} {path}: is a directory")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise ValueError(f"{option} {path}: cannot overwrite it (permission denied)")
     if suffixes and path.suffix.lower() not in suffixes:
         raise ValueError(f"{option} {path}: use a {', '.join(suffixes)} file")
+    if path.exists():
+        try:
+            with open(path, "ab"):
+                pass
+        except OSError as e:
+            raise ValueError(f"{option} {path}: cannot overwrite it "
+                             f"({e.strerror or e})") from None
+        return
     _writable_ancestor(path, option)
 
 
@@ -52,8 +72,7 @@ def check_dir(path: Path | None, option: str) -> None:
     if path.exists() and not path.is_dir():
         raise ValueError(f"{option} {path}: is a file, not a directory")
     if path.is_dir():
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise ValueError(f"{option} {path}: cannot write in it (permission denied)")
+        _try_directory(path, path, option)
         return
     _writable_ancestor(path, option)
 

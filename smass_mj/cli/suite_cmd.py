@@ -66,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
     validate(args)
     if args.name == ROBUSTNESS:
         return run_robustness(args)
+    if args.name not in SUITES:
+        raise ValueError(f"unknown suite {args.name!r} (suites: "
+                         f"{', '.join([*SUITES, ROBUSTNESS])})")
     given = [f"--{k.replace('_', '-')}" for k in ROBUSTNESS_ONLY if getattr(args, k, None)]
     if given:
         raise ValueError(f"{given[0]} goes with suite {ROBUSTNESS}, not {args.name!r}")
