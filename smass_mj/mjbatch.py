@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from mujoco import batch
 
-TESTED_VERSIONS = ((4, 0), (4, 1))  # MuJoCo (major, minor) whose entry points are known
+TESTED_VERSIONS = ((4, 0), (4, 1), (4, 2))  # MuJoCo (major, minor) whose entry points are known
 _ROLLOUT = ("rollout(self: mujoco._batch.Batch, ids: numpy.typing.NDArray[numpy.int32] | "
             "None, nstep: typing.SupportsInt | typing.SupportsIndex, control: "
             "numpy.typing.NDArray[numpy.float64] | None, control_spec: typing.SupportsInt "

@@ -29,6 +29,7 @@ class EngineOptions:
     layout_seed: int = 0  # the pool's layouts are sample(SeedSequence([layout_seed, k]))
     shield: bool = False  # the safety filter before each decision (smass_mj.stages.shield)
     velocity_obs: bool = False  # the velocity over ground in the observation
+    course_obs: bool = False  # the target's bearing from the course over ground
 
     def validate(self) -> None:
         for key, allowed in (("observation", ("default", "paper")),
@@ -55,7 +56,7 @@ class EngineOptions:
             raise ValueError("n_substeps must be >= 1 and timestep > 0")
         if self.target_ship_obs < 0:
             raise ValueError("target_ship_obs must be >= 0")
-        for key in ("shield", "velocity_obs"):
+        for key in ("shield", "velocity_obs", "course_obs"):
             if not isinstance(getattr(self, key), bool):
                 raise ValueError(f"{key} must be True or False, got {getattr(self, key)!r}")
 
@@ -65,19 +66,20 @@ def engine_options(observation: str = "default", reward: str = "default",
                    start_jitter: tuple[float, float] | None = None, target_ship_obs: int = 0,
                    n_substeps: int = 2, timestep: float = 0.1,
                    layout_pool: int = 1024, shield: bool = False,
-                   velocity_obs: bool = False) -> EngineOptions:
+                   velocity_obs: bool = False, course_obs: bool = False) -> EngineOptions:
     """Build engine options from the env keyword arguments (see docs/env.md).
 
     ``rudder_rate`` is the steering-gear rate in deg/s (``float("inf")``: the ideal command
     rudder; None: the scenario's ship); ``start_jitter`` is (position std in u, heading std
     in deg), default (0.1, 5.0); (0, 0) starts exactly at the scenario's pose. ``shield``
     puts the safety filter before each decision (docs/evaluation.md); ``velocity_obs``
-    appends the own ship's velocity over ground in body axes (docs/env.md).
+    appends the own ship's velocity over ground in body axes and ``course_obs`` the
+    current target's bearing from the course over ground (docs/env.md).
     """
     opts = EngineOptions(observation=observation, reward=reward, action=action,
                          rudder_rate=rudder_rate, target_ship_obs=target_ship_obs,
                          n_substeps=n_substeps, timestep=timestep, layout_pool=layout_pool,
-                         shield=shield, velocity_obs=velocity_obs)
+                         shield=shield, velocity_obs=velocity_obs, course_obs=course_obs)
     if start_jitter is not None:
         sj = tuple(float(x) for x in start_jitter)
         if len(sj) != 2 or not all(0 <= x < float("inf") for x in sj):

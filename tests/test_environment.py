@@ -207,3 +207,30 @@ def test_velocity_obs_appends_the_velocity_over_ground_in_body_axes():
     sway = (math.sin(psi) * vx - math.cos(psi) * vy) / e.params.ship.speed
     assert obs[-1] == pytest.approx(sway, abs=1e-6)
     assert abs(sway) > 0.05  # the cross current sets the ship sideways
+
+
+def test_course_obs_gives_the_target_bearing_from_the_course_over_ground():
+    from smass_mj.envs import ShipEnv
+
+    nb = 24
+    plain = ShipEnv("env1", start_jitter=(0, 0))
+    env = ShipEnv("env1", start_jitter=(0, 0), course_obs=True)
+    assert env.observation_space.shape[0] == plain.observation_space.shape[0] + 2
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(obs[:-2], plain.reset(seed=0)[0])
+    # still water, straight ahead: the track is the bow, so both bearings agree
+    np.testing.assert_allclose(obs[-2:], obs[nb + 4:nb + 6], atol=1e-6)
+    both = ShipEnv("env3-current", start_jitter=(0, 0), velocity_obs=True, course_obs=True)
+    vel_only = ShipEnv("env3-current", start_jitter=(0, 0), velocity_obs=True)
+    obs, _ = both.reset(seed=0)
+    np.testing.assert_array_equal(obs[:-2], vel_only.reset(seed=0)[0])
+    for _ in range(5):  # let the cross current set the ship
+        obs, *_ = both.step(2)
+    surge, sway = obs[-4:-2]
+    chi = math.atan2(sway, surge)  # bow to the track, clockwise
+    assert abs(chi) > 0.05
+    beta = math.atan2(obs[nb + 4], obs[nb + 5])  # bow to the target, clockwise
+    np.testing.assert_allclose(obs[-2:], [math.sin(beta - chi), math.cos(beta - chi)],
+                               atol=1e-5)
+    # a set to starboard puts the target further to port of the track than of the bow
+    assert (obs[-2] < obs[nb + 4]) == (sway > 0)

@@ -100,7 +100,8 @@ class TimedActor:
 
 def observes(actor: Actor) -> str:
     """What ``actor`` may observe: ``rangefinder``, ``+ AIS`` (target ships' states),
-    ``+ velocity`` (its velocity over ground, ``velocity_obs``), ``+ camera`` (the own
+    ``+ velocity`` (its velocity over ground, ``velocity_obs``), ``+ course`` (the target's
+    bearing from its course over ground, ``course_obs``), ``+ camera`` (the own
     camera's images beside the state), ``camera`` (the images alone, ``observation =
     "pixels"``), or ``full map`` (the scenario's layout and own position)."""
     declared = getattr(actor, "observes", None)
@@ -114,6 +115,8 @@ def observes(actor: Actor) -> str:
         parts.append("AIS")
     if actor.env_kwargs.get("velocity_obs", False):
         parts.append("velocity")
+    if actor.env_kwargs.get("course_obs", False):
+        parts.append("course")
     if observation in PIXEL_OBSERVATIONS:
         parts.append("camera")
     return " + ".join(parts)

@@ -25,6 +25,15 @@ With ``velocity_obs`` both presets end with the own ship's velocity over ground 
 axes, [surge, sway] / own speed (sway positive to starboard), each clipped to
 [-VELOCITY_CLIP, VELOCITY_CLIP]: what satellite positioning and a compass give, and what
 shows the set of a current (in still water [about 1, about 0] on a straight course).
+
+With ``course_obs`` both presets end (after the velocity, if both are on) with
+[sin(beta_g), cos(beta_g)]: the current target's bearing from the course over ground,
+clockwise, beta_g = beta - chi where chi = atan2(sway, surge) is the angle from the bow to
+the velocity over ground (positive to starboard; 0 below COURSE_MIN_SPEED x own speed,
+where the course over ground is undefined). Steering beta_g to 0 heads the track, not the
+bow, at the target: the "course to steer" that allows for a current's set and drift
+(Bowditch, *The American Practical Navigator*, 2019, ch. 7), which the bow bearing alone
+misleads in a cross or head current.
 """
 
 from __future__ import annotations
@@ -44,6 +53,7 @@ D_SCALE = 10.0  # distance normalisation of the default preset (u)
 TCPA_SCALE = 30.0  # s
 SHIP_FEATURES = 11
 VELOCITY_CLIP = 2.0  # the velocity features' bound (own speeds)
+COURSE_MIN_SPEED = 0.05  # below this speed over ground (own speeds) chi reads 0
 _STAND_ON = int(Encounter.CROSSING_STAND_ON)
 
 
@@ -59,6 +69,8 @@ def layout(options: EngineOptions, beams: int) -> list[tuple[str, int]]:
         parts.append(("target_ships", SHIP_FEATURES * options.target_ship_obs))
     if options.velocity_obs:
         parts.append(("velocity", 2))
+    if options.course_obs:
+        parts.append(("course", 2))
     return parts
 
 
@@ -82,6 +94,9 @@ def spaces(params: StepParams, arena: tuple[float, float, float, float]
     if params.options.velocity_obs:
         low = np.concatenate([low, [-VELOCITY_CLIP, -VELOCITY_CLIP]])
         high = np.concatenate([high, [VELOCITY_CLIP, VELOCITY_CLIP]])
+    if params.options.course_obs:
+        low = np.concatenate([low, [-1.0, -1.0]])
+        high = np.concatenate([high, [1.0, 1.0]])
     assert len(low) == sum(size for _, size in layout(params.options, nb))
     obs = gs.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
     if params.options.action == "discrete":
@@ -116,18 +131,21 @@ def observe(state: State, params: StepParams, space: gs.Box, scale: np.ndarray,
     if params.options.target_ship_obs:
         _ships(out, rows, col, params.options.target_ship_obs, s.hulls.qpos, s.hulls.qvel,
                s.ships.records, s.encounters.records, scale, space.low, space.high)
+    end = out.shape[1] - (2 if params.options.course_obs else 0)
     if params.options.velocity_obs:
-        _velocity(out, rows, s.hulls.qpos, s.hulls.qvel, scale, space.low, space.high)
+        _velocity(out, rows, end - 2, s.hulls.qpos, s.hulls.qvel, scale, space.low,
+                  space.high)
+    if params.options.course_obs:
+        _course(out, rows, end, s.hulls.qpos, s.hulls.qvel, s.goals.records, scale)
     return out
 
 
 @njit(cache=True)
-def _velocity(out: np.ndarray, rows: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
-              scale: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
+def _velocity(out: np.ndarray, rows: np.ndarray, col: int, qpos: np.ndarray,
+              qvel: np.ndarray, scale: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
     """Env ``rows[k]``'s velocity over ground in body axes (surge, sway to starboard) per
-    own speed into the last two columns of ``out[k]``, clipped to [low, high]."""
+    own speed into columns ``col``, ``col + 1`` of ``out[k]``, clipped to [low, high]."""
     inv_speed = 1.0 / scale[0].speed
-    col = out.shape[1] - 2
     for k in range(rows.shape[0]):
         i = rows[k]
         c, s = math.cos(qpos[i, 0, 2]), math.sin(qpos[i, 0, 2])
@@ -136,6 +154,24 @@ def _velocity(out: np.ndarray, rows: np.ndarray, qpos: np.ndarray, qvel: np.ndar
         sway = (s * vx - c * vy) * inv_speed  # starboard (clockwise of the bow) positive
         out[k, col] = min(max(surge, low[col]), high[col])
         out[k, col + 1] = min(max(sway, low[col + 1]), high[col + 1])
+
+
+@njit(cache=True)
+def _course(out: np.ndarray, rows: np.ndarray, col: int, qpos: np.ndarray, qvel: np.ndarray,
+            goals: np.ndarray, scale: np.ndarray) -> None:
+    """Env ``rows[k]``'s target bearing from its course over ground, clockwise, as sin and
+    cos into columns ``col``, ``col + 1`` of ``out[k]`` (module docstring)."""
+    slow = COURSE_MIN_SPEED * scale[0].speed
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        c, s = math.cos(qpos[i, 0, 2]), math.sin(qpos[i, 0, 2])
+        vx, vy = qvel[i, 0, 0], qvel[i, 0, 1]
+        surge = c * vx + s * vy
+        sway = s * vx - c * vy  # starboard (clockwise of the bow) positive
+        chi = math.atan2(sway, surge) if math.hypot(surge, sway) >= slow else 0.0
+        beta = goals[i].bearing - chi
+        out[k, col] = math.sin(beta)
+        out[k, col + 1] = math.cos(beta)
 
 
 @njit(cache=True)

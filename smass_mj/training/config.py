@@ -59,6 +59,7 @@ ENV_OPTIONS: dict[str, tuple[str, ...] | type] = {
     "timestep": float,
     "layout_pool": int,
     "velocity_obs": bool,  # the velocity over ground in the observation
+    "course_obs": bool,  # the target's bearing from the course over ground
     "shield": bool,  # the safety filter replaces unsafe commands (smass_mj.stages.shield)
     "pixel_size": int,  # camera image side, px (pixel observations)
     "pixel_camera": str,  # the scene's camera the images come from (pixel observations)
