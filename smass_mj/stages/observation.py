@@ -141,17 +141,24 @@ def observe(state: State, params: StepParams, space: gs.Box, scale: np.ndarray,
 
 
 @njit(cache=True)
+def _body_velocity(qpos: np.ndarray, qvel: np.ndarray, i: int) -> tuple[float, float]:
+    """Env ``i``'s own-ship velocity over ground in body axes (u/s): surge, and sway
+    positive to starboard (clockwise of the bow)."""
+    c, s = math.cos(qpos[i, 0, 2]), math.sin(qpos[i, 0, 2])
+    vx, vy = qvel[i, 0, 0], qvel[i, 0, 1]
+    return c * vx + s * vy, s * vx - c * vy
+
+
+@njit(cache=True)
 def _velocity(out: np.ndarray, rows: np.ndarray, col: int, qpos: np.ndarray,
               qvel: np.ndarray, scale: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
     """Env ``rows[k]``'s velocity over ground in body axes (surge, sway to starboard) per
     own speed into columns ``col``, ``col + 1`` of ``out[k]``, clipped to [low, high]."""
     inv_speed = 1.0 / scale[0].speed
     for k in range(rows.shape[0]):
-        i = rows[k]
-        c, s = math.cos(qpos[i, 0, 2]), math.sin(qpos[i, 0, 2])
-        vx, vy = qvel[i, 0, 0], qvel[i, 0, 1]
-        surge = (c * vx + s * vy) * inv_speed
-        sway = (s * vx - c * vy) * inv_speed  # starboard (clockwise of the bow) positive
+        surge, sway = _body_velocity(qpos, qvel, rows[k])
+        surge *= inv_speed
+        sway *= inv_speed
         out[k, col] = min(max(surge, low[col]), high[col])
         out[k, col + 1] = min(max(sway, low[col + 1]), high[col + 1])
 
@@ -164,10 +171,7 @@ def _course(out: np.ndarray, rows: np.ndarray, col: int, qpos: np.ndarray, qvel:
     slow = COURSE_MIN_SPEED * scale[0].speed
     for k in range(rows.shape[0]):
         i = rows[k]
-        c, s = math.cos(qpos[i, 0, 2]), math.sin(qpos[i, 0, 2])
-        vx, vy = qvel[i, 0, 0], qvel[i, 0, 1]
-        surge = c * vx + s * vy
-        sway = s * vx - c * vy  # starboard (clockwise of the bow) positive
+        surge, sway = _body_velocity(qpos, qvel, i)
         chi = math.atan2(sway, surge) if math.hypot(surge, sway) >= slow else 0.0
         beta = goals[i].bearing - chi
         out[k, col] = math.sin(beta)
