@@ -32,8 +32,8 @@ clockwise, beta_g = beta - chi where chi = atan2(sway, surge) is the angle from 
 the velocity over ground (positive to starboard; 0 below COURSE_MIN_SPEED x own speed,
 where the course over ground is undefined). Steering beta_g to 0 heads the track, not the
 bow, at the target: the "course to steer" that allows for a current's set and drift
-(Bowditch, *The American Practical Navigator*, 2019, ch. 7), which the bow bearing alone
-misleads in a cross or head current.
+(Bowditch, *The American Practical Navigator*, "Dead Reckoning": current sailing), which
+the bow bearing alone misleads in a cross or head current.
 """
 
 from __future__ import annotations
