@@ -11,8 +11,9 @@ One kind of step is held to a looser bound, CONTACT_TOL: the step where an episo
 in a collision. Its physics step resolves the hull's contact with the obstacle, and
 MuJoCo's releases change that contact response: the files are written with mujoco 4.1,
 and 4.2 moves that step's pose, yaw rate, ranges and reward terms by up to 1.1e-4 (the
-episodes' ends and every other step stay bit-identical, and the evaluation suites give
-the same records). The next step is a reset, so the difference never propagates.
+episodes' ends stay the same and every other step stays within TOL; Env3-Env10 x 20,
+Imazu x 5 and 50 random layouts give the same records on both). The next step is a
+reset, so the difference never propagates.
 """
 
 import os

@@ -359,4 +359,3 @@ def test_the_colregs_training_layouts_are_the_random_encounters() -> None:
     assert held.reward.ship_proximity == 0.0
     a, b = (g.sample(np.random.SeedSequence([0, 3])) for g in (train, held))
     assert a.target_ships == b.target_ships and a.obstacles == b.obstacles
-
