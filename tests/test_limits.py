@@ -123,6 +123,8 @@ def test_counts_beyond_the_limits_are_named(tmp_path: Path) -> None:
     ("generator", "arena_size = [1e6, 1e6]", ("generator.arena_size", "100")),
     ("generator", "radius = [0.2, 1e300]", ("generator.radius", "100")),
     ("generator", "corridor = 5.0", ("generator.corridor", "between 0 and 1")),
+    ("generator", "target_guard = 1.5", ("generator.target_guard", "between 0 and 1")),
+    ("generator", "target_gap = [-0.5, 0.5]", ("generator.target_gap", "between 0 and 100")),
     ("encounters", "target_ships = 1000\nships = [1, 1000]", ("encounters.target_ships", "16")),
     ("encounters", "obstacles = [0, 100000]", ("encounters.obstacles", "at most 100")),
     ("encounters", "max_tries = 100000", ("encounters.max_tries", "1000")),

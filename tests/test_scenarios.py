@@ -219,6 +219,28 @@ def test_random_generator_is_feasible_deterministic_and_fixed_size() -> None:
     assert layout(gen.sample(rng)) == layout(gen.sample(again))
 
 
+def test_target_guard_places_obstacles_beside_the_target(tmp_path: Path) -> None:
+    """Every guard's surface lies target_gap beyond the targets' least clearance: a
+    cylinder at its radius, a box across the bearing at its half-thickness."""
+    text = ('name = "g"\n[generator]\ncylinders = 2\nboxes = 2\narena_size = [16.0, 16.0]\n'
+            'half_size = [0.4, 1.2]\nbox_thickness = [0.15, 0.3]\ntargets = 2\n'
+            'target_distance = [5.0, 7.0]\ntarget_guard = 1.0\ntarget_gap = [0.1, 0.4]\n')
+    gen = load(write(tmp_path, text))
+    assert isinstance(gen, RandomLayout)
+    least = gen.clearance + gen.ship.length
+    for seed in range(8):
+        sc = gen.sample(seed)
+        assert reachable(sc, gen.clearance)
+        for ob in sc.obstacles:
+            gaps = [ob.distance(t.x, t.y) - least for t in sc.targets]
+            assert min(gaps) == pytest.approx(np.clip(min(gaps), 0.1, 0.4), abs=1e-9)
+    half = load(write(tmp_path, text.replace("target_guard = 1.0", "target_guard = 0.5"),
+                      "half.toml"))
+    beside = [min(ob.distance(t.x, t.y) for t in sc.targets) <= least + 0.4 + 1e-9
+              for sc in (half.sample(s) for s in range(40)) for ob in sc.obstacles]
+    assert 0.3 < np.mean(beside) < 0.8  # about half, and the rest mostly elsewhere
+
+
 def test_generator_file_counts(tmp_path: Path) -> None:
     text = ('name = "g"\ndescription = "small"\n[generator]\ncylinders = 3\nboxes = 1\n'
             'arena_size = [10.0, 10.0]\ntargets = 2\ntarget_distance = [3.0, 5.0]\n')

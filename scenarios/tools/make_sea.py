@@ -8,7 +8,7 @@ Run from the repository root:
 
     PYTHONPATH=. python scenarios/tools/make_sea.py [NAME ...]
 
-(default: train-open, train-channel, train-walls, train-bays). Every written file is
+(default: train-open, train-channel, train-walls, train-bays, train-berths). Every written file is
 loaded back and checked.
 """
 
@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 
 from smass_mj.scenarios import load  # noqa: E402
 
-DEFAULT = ("train-open", "train-channel", "train-walls", "train-bays")
+DEFAULT = ("train-open", "train-channel", "train-walls", "train-bays", "train-berths")
 RANGES = ROOT / "scenarios" / "data" / "sea-ranges.toml"
 
 

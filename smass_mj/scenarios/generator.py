@@ -42,8 +42,8 @@ from smass_mj.scenarios.schema import (
 MAX_ESCAPE_HORIZON = 60.0  # s: the escape check's five tracks cost up to 6000 clearances
 GENERATOR_KEYS = {"cylinders", "boxes", "bays", "arena_size", "radius", "half_size",
                   "box_thickness", "bay_width", "bay_depth", "targets", "target_distance",
-                  "clearance", "corridor", "target_radius", "wall_margin", "max_tries",
-                  "escape_horizon"}
+                  "clearance", "corridor", "target_guard", "target_gap", "target_radius",
+                  "wall_margin", "max_tries", "escape_horizon"}
 
 
 class LayoutGenerator(abc.ABC):
@@ -106,6 +106,13 @@ class RandomLayout(LayoutGenerator):
         target_distance: (min, max) distance from one target (or the start) to the next.
         clearance: a path with this clearance from every surface must join them.
         corridor: the fraction of obstacles placed near the straight legs, to block them.
+        target_guard: the fraction of obstacles placed beside a target instead (drawn
+            first): a cylinder, or a box lying across the bearing to the target like a
+            quay wall, whose surface is ``target_gap`` beyond the least distance the
+            targets keep (``clearance`` + the ship's length), so a ship must stop its
+            approach beside an obstacle. 0 (the default) draws no guard and leaves every
+            layout as without the key.
+        target_gap: (min, max) distance beyond that least distance (u).
         bays: U-shaped bays (three thin boxes each, counted in the box slots) across a leg,
             their opening toward the leg's start (+-60 deg): concave traps a ship must sail
             around rather than into. bay_width, bay_depth: (min, max) inner size.
@@ -133,6 +140,8 @@ class RandomLayout(LayoutGenerator):
     target_radius: float = 0.35
     clearance: float = 0.3
     corridor: float = 0.6
+    target_guard: float = 0.0
+    target_gap: tuple[float, float] = (0.0, 0.6)
     wall_margin: float = 1.0
     escape_horizon: float = 0.0
     max_tries: int = 200
@@ -168,7 +177,7 @@ class RandomLayout(LayoutGenerator):
                       "obstacles (cylinders + boxes + 3 x bays)")
         lim.count(src, g + "targets", self.targets, lim.MAX_TARGETS, "targets")
         for key in ("radius", "half_size", "box_thickness", "bay_width", "bay_depth",
-                    "target_distance"):
+                    "target_distance", "target_gap"):
             lim.check_length(src, g + key, *(getattr(self, key) or ()))
         for key in ("target_radius", "clearance", "wall_margin"):
             lim.check_length(src, g + key, getattr(self, key))
@@ -177,6 +186,7 @@ class RandomLayout(LayoutGenerator):
                      f"arena of {self.arena_size[0]:g} x {self.arena_size[1]:g} u (it must "
                      "be below half the shorter side)")
         lim.within(src, g + "corridor", self.corridor, 0.0, 1.0, "", "a probability")
+        lim.within(src, g + "target_guard", self.target_guard, 0.0, 1.0, "", "a probability")
         lim.within(src, g + "escape_horizon", self.escape_horizon, 0.0, MAX_ESCAPE_HORIZON,
                    "s", "escape horizon")
         lim.check_tries(src, g + "max_tries", self.max_tries)
@@ -225,6 +235,9 @@ class RandomLayout(LayoutGenerator):
         out: list[Obstacle] = []
         for kind, count in (("cylinder", self.cylinders), ("box", self.boxes)):
             for _ in range(count):
+                if self.target_guard > 0.0 and rng.random() < self.target_guard:
+                    out.append(self._guard(rng, kind, pts[1 + rng.integers(len(pts) - 1)]))
+                    continue
                 if rng.random() < self.corridor:
                     i = rng.integers(len(pts) - 1)
                     (x0, y0), (x1, y1) = pts[i], pts[i + 1]
@@ -243,6 +256,21 @@ class RandomLayout(LayoutGenerator):
         for _ in range(self.bays):
             out += self._bay(rng, pts)
         return out
+
+    def _guard(self, rng: np.random.Generator, kind: str, target: tuple[float, float]
+               ) -> Obstacle:
+        """An obstacle whose surface lies ``target_gap`` beyond the targets' least
+        clearance from ``target``, at a random bearing from it."""
+        a = rng.uniform(-math.pi, math.pi)
+        gap = self.clearance + self.ship.length + rng.uniform(*self.target_gap)
+        if kind == "cylinder":
+            r = rng.uniform(*self.radius)
+            return Cylinder(target[0] + (gap + r) * math.cos(a),
+                            target[1] + (gap + r) * math.sin(a), r)
+        along = rng.uniform(*self.half_size)
+        across = rng.uniform(*(self.box_thickness or self.half_size))
+        return Box(target[0] + (gap + across) * math.cos(a),
+                   target[1] + (gap + across) * math.sin(a), along, across, a + math.pi / 2)
 
     def _bay(self, rng: np.random.Generator, pts: list[tuple[float, float]]) -> list[Box]:
         """Three thin boxes forming a U on a random leg, open toward the leg's start."""
@@ -308,6 +336,8 @@ def parse_generator(data: Mapping[str, Any], source: str, default_name: str) -> 
         target_radius=g.number("target_radius", defaults.target_radius, positive=True),
         clearance=g.number("clearance", defaults.clearance, nonnegative=True),
         corridor=g.number("corridor", defaults.corridor, nonnegative=True),
+        target_guard=g.number("target_guard", defaults.target_guard, nonnegative=True),
+        target_gap=_range(g, "target_gap", defaults.target_gap, positive=False),
         wall_margin=g.number("wall_margin", defaults.wall_margin, nonnegative=True),
         escape_horizon=g.number("escape_horizon", defaults.escape_horizon, nonnegative=True),
         max_tries=g.integer("max_tries", defaults.max_tries, minimum=1),
