@@ -562,6 +562,52 @@ def test_config_overrides_and_round_trip(tmp_path: Path) -> None:
     )
 
 
+def test_reward_table_sets_weights_in_every_source(tmp_path: Path) -> None:
+    """A config's [reward] (and reward.<name>= overrides) replaces those weights in every
+    source of the mix, keeps the sources' other weights, and survives config.toml."""
+    from smass_mj.scenarios import load
+    from smass_mj.training.config import training_sources
+
+    path = tmp_path / "c.toml"
+    path.write_text('algorithm = "ppo-gae"\nscenario = "train-open+train-walls"\n'
+                    '[reward]\nship_proximity = 4\ncolregs = 0.8\n')
+    config = load_config(path, overrides=["reward.collision=-30", "ship_distance=2.0"])
+    assert config.reward == {"ship_proximity": 4.0, "colregs": 0.8, "collision": -30.0,
+                             "ship_distance": 2.0}
+    own = load("train-open").reward
+    sources = training_sources(config)
+    assert [s.name for s in sources] == ["train-open", "train-walls"]
+    for source in sources:
+        r = source.reward
+        assert (r.ship_proximity, r.colregs, r.collision, r.ship_distance) == (4, 0.8, -30, 2)
+        assert (r.proximity, r.clearance) == (own.proximity, own.clearance)
+    again = tmp_path / "config.toml"
+    again.write_text(config.to_toml())
+    assert load_config(again).reward == config.reward
+    plain = load_config(algorithm="ppo-gae")
+    plain.scenario = "train-open"
+    assert plain.reward == {} and training_sources(plain) == "train-open"
+    assert "[reward]" not in plain.to_toml()
+
+
+@pytest.mark.parametrize(("text", "override", "match"), [
+    ("[reward]\nship_proximty = 4.0\n", None, "unknown key reward.'ship_proximty'"),
+    ("[reward]\ncolregs = \"high\"\n", None, "reward.colregs must be float"),
+    ("[reward]\ncolregs = nan\n", None, "reward.colregs must be a finite number"),
+    ("", "reward.colregs=lots", "reward.colregs must be float"),
+    ("[reward]\nsafe_distance = 50.0\n", None, "reward.safe_distance"),
+])
+def test_bad_reward_tables(tmp_path: Path, text: str, override: str | None,
+                           match: str) -> None:
+    from smass_mj.training.config import training_sources
+
+    path = tmp_path / "bad.toml"
+    path.write_text(f'algorithm = "ppo-gae"\nscenario = "train-open"\n{text}')
+    with pytest.raises(ConfigError, match=match) as exc:
+        training_sources(load_config(path, overrides=[override] if override else []))
+    assert one_line(exc)
+
+
 def test_env_options_are_make_vec_options() -> None:
     envs = pytest.importorskip("smass_mj.envs")
     from smass_mj.envs.pixels import PIXEL_OBSERVATIONS, PIXEL_OPTIONS, split_options

@@ -14,6 +14,8 @@ from smass_mj.cli import main
     ["train", "env1", "--envs", "-2"],
     ["train", "--resume", "/nonexistent/run"],
     ["train", "env1", "--set", "no_such_key=1"],
+    ["train", "env1", "--set", "reward.colregs=lots"],
+    ["train", "env1", "--set", "reward.safe_distance=50"],
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, capsys):
     assert main(argv) == 2
@@ -56,3 +58,19 @@ def test_resume_with_the_filter_in_the_loop(tmp_path):
     rows = (out / "metrics.csv").read_text().splitlines()
     assert [int(r.split(",")[0]) for r in rows[1:]] == [2048, 4096, 6144]
     assert load_config(out / "config.toml").env["shield"] is True
+
+
+def test_a_reward_override_reaches_the_engine_and_the_run(tmp_path):
+    """``--set reward.<name>=v`` trains with that weight in every source (the engine's
+    mix has it) and records it in config.toml, so a resume keeps it."""
+    from smass_mj.envs import make_vec
+    from smass_mj.training.config import load_config, training_sources
+
+    out = tmp_path / "run"
+    assert main(["train", "train-open+train-walls", "--steps", "2048", "--out", str(out),
+                 "--quiet", "--eval-episodes", "0", "--set", "reward.ship_proximity=4"]) == 0
+    config = load_config(out / "config.toml")
+    assert config.reward == {"ship_proximity": 4.0}
+    env = make_vec(training_sources(config), 2, seed=0)
+    assert env.engine.mix.reward.ship_proximity == 4.0
+    env.close()

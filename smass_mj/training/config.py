@@ -12,6 +12,8 @@ A file (``train/ppo-gae.toml`` and friends) looks like::
     observation = "default"
     [algo]                     # the algorithm's Config dataclass
     learning_rate = 3e-4
+    # [reward]                 # optional: reward weights set in every training source
+    # ship_proximity = 4.0
 
 Every key is checked: an unknown key, a value of the wrong type or one outside its range
 (:mod:`smass_mj.training.ranges`) is a ConfigError naming the file and the key. The camera
@@ -19,13 +21,17 @@ observations (``observation = "pixels"``, ``"default+pixels"`` or ``"paper+pixel
 ``pixel_size`` and ``pixel_camera``; :mod:`smass_mj.envs.pixels`) need an algorithm of
 :data:`~smass_mj.algos.PIXEL_ALGORITHMS` and images its encoder takes. Overrides
 ``key=value`` (``learning_rate=1e-3``, ``env.reward=paper``, ``run.total_steps=10000``)
-are parsed against the type of the field they set. A run directory's ``config.toml`` is
-the same format with every value resolved.
+are parsed against the type of the field they set. A ``[reward]`` table (and
+``reward.<name>=value`` overrides) sets weights of :class:`~smass_mj.params.RewardParams`
+in every source of the run's scenario mix, over each source's own ``[reward]`` table, so
+one file retrains on the same layouts with other weights. A run directory's
+``config.toml`` is the same format with every value resolved.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -40,8 +46,11 @@ from smass_mj.envs.pixels import (
     PIXEL_OBSERVATIONS,
     PIXEL_OPTIONS,
 )
-from smass_mj.errors import ConfigError
+from smass_mj.errors import ConfigError, ScenarioError
+from smass_mj.params import RewardParams, field_names
 from smass_mj.paths import TRAIN_DIR
+from smass_mj.scenarios import ScenarioSource, load_many
+from smass_mj.scenarios.limits import check_reward
 from smass_mj.tomlfile import read_toml
 from smass_mj.training.ranges import check_config, check_value
 
@@ -65,7 +74,8 @@ ENV_OPTIONS: dict[str, tuple[str, ...] | type] = {
     "pixel_camera": str,  # the scene's camera the images come from (pixel observations)
 }
 TOP_LEVEL_KEYS = {"algorithm": str, "scenario": str, "seed": int}
-TABLES = ("run", "env", "algo")
+TABLES = ("run", "env", "algo", "reward")
+REWARD_KEYS = field_names(RewardParams)
 
 
 @dataclass
@@ -87,6 +97,7 @@ class TrainConfig:
     algo: Any  # the module's Config instance
     run: RunConfig = field(default_factory=RunConfig)
     env: dict[str, Any] = field(default_factory=dict)
+    reward: dict[str, float] = field(default_factory=dict)  # weights set in every source
     scenario: str | None = None
     seed: int | None = None
 
@@ -117,7 +128,27 @@ class TrainConfig:
             ("algo", dataclasses.asdict(self.algo)),
         ):
             lines += ["", f"[{name}]"] + [f"{k} = {_toml_value(v)}" for k, v in values.items()]
+        if self.reward:
+            lines += ["", "[reward]"] + [f"{k} = {_toml_value(v)}"
+                                         for k, v in self.reward.items()]
         return "\n".join(lines) + "\n"
+
+
+def training_sources(config: TrainConfig) -> str | list[ScenarioSource]:
+    """The run's scenario mix, each source with the config's ``[reward]`` weights set
+    (the spec itself when the config sets none). Weights a source cannot take (beyond
+    :func:`smass_mj.scenarios.limits.check_reward`) are a ConfigError."""
+    if not config.reward or config.scenario is None:
+        return config.scenario  # type: ignore[return-value]
+    out = []
+    for source in load_many(config.scenario):
+        reward = dataclasses.replace(source.reward, **config.reward)
+        try:
+            check_reward(reward, source.sensor, "[reward] of the training config")
+        except ScenarioError as e:
+            raise ConfigError(f"{e} (in {source.name})") from None
+        out.append(dataclasses.replace(source, reward=reward))
+    return out
 
 
 def default_config_path(algorithm: str) -> Path:
@@ -167,6 +198,7 @@ def load_config(
         algo=_build_dataclass(path, "algo", module.Config, data.get("algo", {})),
         run=_build_dataclass(path, "run", RunConfig, data.get("run", {})),
         env={k: _check_env(path, k, v) for k, v in data.get("env", {}).items()},
+        reward={k: _check_reward(path, k, v) for k, v in data.get("reward", {}).items()},
         scenario=data.get("scenario"),
         seed=data.get("seed"),
     )
@@ -199,6 +231,9 @@ def apply_override(config: TrainConfig, item: str) -> None:
     if table == "env":
         config.env[name] = _check_env(where, name, text.strip())
         return
+    if table == "reward":
+        config.reward[name] = _check_reward(where, name, text.strip())
+        return
     target = config.run if table == "run" else config.algo
     kind = {f.name: f.type for f in dataclasses.fields(target)}[name]
     value = _parse_value(where, name, text.strip(), _type_of(kind))
@@ -216,6 +251,8 @@ def _read_toml(path: Path) -> dict[str, Any]:
 def _has_key(config: TrainConfig, table: str, name: str) -> bool:
     if table == "env":
         return name in ENV_OPTIONS
+    if table == "reward":
+        return name in REWARD_KEYS
     target = config.run if table == "run" else config.algo
     return name in {f.name for f in dataclasses.fields(target)}
 
@@ -271,6 +308,21 @@ def _check_env(where: Path | str, key: str, value: Any) -> Any:
     checked = _env_value(where, key, value)
     check_value(str(where), f"env.{key}", checked)
     return checked
+
+
+def _check_reward(where: Path | str, key: str, value: Any) -> float:
+    """Validate one reward weight's type; ``value`` is a TOML value or, from an override,
+    text. Its range is checked with the sources it is set in (:func:`reward_sources`)."""
+    if key not in REWARD_KEYS:
+        raise ConfigError(f"{where}: unknown key reward.{key!r} (known: "
+                          f"{', '.join(sorted(REWARD_KEYS))})")
+    if isinstance(value, str):
+        number = _parse_value(where, f"reward.{key}", value, float)
+    else:
+        number = _check_type(where, f"reward.{key}", value, float)
+    if not math.isfinite(number):
+        raise ConfigError(f"{where}: reward.{key} must be a finite number, got {value!r}")
+    return number
 
 
 def _env_value(where: Path | str, key: str, value: Any) -> Any:

@@ -63,7 +63,7 @@ from smass_mj.training.checkpoint import (
     serialize_checkpoint,
     write_checkpoint_bytes,
 )
-from smass_mj.training.config import TrainConfig, load_config
+from smass_mj.training.config import TrainConfig, load_config, training_sources
 from smass_mj.training.policy import export_policy
 from smass_mj.training.ranges import check_config, check_value, steps_per_update
 from smass_mj.training.run_dir import RunDir
@@ -127,6 +127,7 @@ def run_training(
         config.seed = seed
     if config.seed is None or config.seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, got {config.seed!r}")
+    training_sources(config)  # reward weights a source cannot take fail before any work
     if steps is not None:
         check_value("--steps", "run.total_steps", steps)
         config.run.total_steps = steps
@@ -407,7 +408,8 @@ def _progress(console: Console, total: int, completed: int) -> Iterator[tuple[Pr
 def _make_envs(make_env: MakeEnv, config: TrainConfig, seed: int) -> gym.vector.VectorEnv:
     """The run's vector env; a camera its scenario does not have is a ConfigError."""
     try:
-        return make_env(config.scenario, config.algo.num_envs, seed, **config.env_kwargs)
+        return make_env(training_sources(config), config.algo.num_envs, seed,
+                        **config.env_kwargs)
     except UnknownCameraError as e:
         raise ConfigError(f"env.pixel_camera: {e}") from None
 
