@@ -312,7 +312,7 @@ def _check_env(where: Path | str, key: str, value: Any) -> Any:
 
 def _check_reward(where: Path | str, key: str, value: Any) -> float:
     """Validate one reward weight's type; ``value`` is a TOML value or, from an override,
-    text. Its range is checked with the sources it is set in (:func:`reward_sources`)."""
+    text. Its range is checked with the sources it is set in (:func:`training_sources`)."""
     if key not in REWARD_KEYS:
         raise ConfigError(f"{where}: unknown key reward.{key!r} (known: "
                           f"{', '.join(sorted(REWARD_KEYS))})")
