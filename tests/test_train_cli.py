@@ -62,13 +62,17 @@ def test_resume_with_the_filter_in_the_loop(tmp_path):
 
 def test_a_reward_override_reaches_the_engine_and_the_run(tmp_path):
     """``--set reward.<name>=v`` trains with that weight in every source (the engine's
-    mix has it) and records it in config.toml, so a resume keeps it."""
+    mix has it) and records it in config.toml, so a resume keeps it. A source listed
+    twice weighs double in training and is evaluated once after it."""
     from smass_mj.envs import make_vec
     from smass_mj.training.config import load_config, training_sources
 
     out = tmp_path / "run"
-    assert main(["train", "train-open+train-walls", "--steps", "2048", "--out", str(out),
-                 "--quiet", "--eval-episodes", "0", "--set", "reward.ship_proximity=4"]) == 0
+    assert main(["train", "train-open+train-walls+train-walls", "--steps", "2048", "--out",
+                 str(out), "--quiet", "--eval-episodes", "2", "--set",
+                 "reward.ship_proximity=4"]) == 0
+    evaluated = json.loads((out / "eval.json").read_text())
+    assert evaluated["episodes"] == 2  # train-walls, listed twice, is evaluated once
     config = load_config(out / "config.toml")
     assert config.reward == {"ship_proximity": 4.0}
     env = make_vec(training_sources(config), 2, seed=0)

@@ -44,7 +44,8 @@ def add_parser(sub: Any) -> None:
 def evaluate_run(run_dir: Path, scenario: str, episodes: int, seed: int) -> dict[str, Any]:
     """Evaluate a run's policy with the project's one evaluator (smass_mj.evaluation).
 
-    The episodes are split over the scenarios of a mix; a generator contributes that many
+    The episodes are split over the distinct scenarios of a mix (one listed twice, to
+    weigh it double in training, is evaluated once); a generator contributes that many
     held-out layouts (never in a training pool), one episode each.
     """
     from smass_mj.evaluation.runner import run as run_episodes
@@ -53,7 +54,7 @@ def evaluate_run(run_dir: Path, scenario: str, episodes: int, seed: int) -> dict
     from smass_mj.training import load_policy
 
     policy = load_policy(run_dir / "policy.safetensors")
-    sources = load_many(scenario)
+    sources = list({src.name: src for src in load_many(scenario)}.values())
     share = max(1, episodes // len(sources))
     scenarios, counts = [], []
     for src in sources:
