@@ -3,13 +3,14 @@
 Each copy is the training generator NAME (its ``[generator]`` and ``[reward]`` tables,
 verbatim) with the ``[environment]`` ranges of ``scenarios/data/sea-ranges.toml`` appended,
 so every episode draws its current, wind, sea state, sensor noise and rudder delay from
-them (domain randomisation; docs/environment.md). train/robust.toml trains on the copies.
+them (domain randomisation; docs/environment.md). train/robust.toml trains on the first
+four (train-berths-sea is an experiment's source, docs/training.md).
 Run from the repository root:
 
     PYTHONPATH=. python scenarios/tools/make_sea.py [NAME ...]
 
-(default: train-open, train-channel, train-walls, train-bays, train-berths). Every written file is
-loaded back and checked.
+(default: train-open, train-channel, train-walls, train-bays, train-berths). Every
+written file is loaded back and checked.
 """
 
 from __future__ import annotations
