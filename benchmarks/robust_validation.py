@@ -9,7 +9,13 @@ train-walls, train-bays) from the validation seeds
 held-out suites use them), each in a uniform current of ``current`` x the ship's speed
 from four directions relative to the route (following, from starboard, head, from
 port), with the time limit divided by 1 - ``current``. Prints each policy's success,
-collision and timeout rates and median minimum clearance over the same episodes.
+collision and timeout rates and median minimum clearance over the same episodes, then
+the same over the episodes whose start leaves room in their current: from the
+episode's own start pose (after the jitter) some steady escape command keeps the hull
+clear for the generators' escape horizon with the current's drift
+(:func:`smass_mj.scenarios.feasibility.escape_clearance`, the check ``escape_current``
+makes when it draws layouts). A following current can carry a ship onto an obstacle
+ahead that still water leaves it room to turn from; no policy avoids those collisions.
 """
 
 from __future__ import annotations
@@ -18,9 +24,11 @@ import argparse
 import math
 from dataclasses import replace
 
-from smass_mj.evaluation.runner import run, summary
+from smass_mj.evaluation.runner import EpisodeRecord, run, summary
 from smass_mj.evaluation.suites import validation_layouts
 from smass_mj.scenarios import Scenario, load
+from smass_mj.scenarios.feasibility import escape_clearance
+from smass_mj.scenarios.generator import RandomLayout
 from smass_mj.sea.params import CurrentParams
 
 GENERATORS = ("train-open", "train-channel", "train-walls", "train-bays")
@@ -43,6 +51,27 @@ def variants(current: float, layouts: int) -> list[Scenario]:
     return out
 
 
+def leaves_room(rec: EpisodeRecord) -> bool:
+    """Whether the episode's start pose leaves the ship a way out in its current: some
+    escape command keeps the hull centre half a length plus half a beam from every
+    surface for the generator's escape horizon (3 s for the train-* layouts)."""
+    sc, traj = rec.layout, rec.trajectory
+    horizon = next(g.escape_horizon for g in map(load, GENERATORS)
+                   if isinstance(g, RandomLayout) and sc.name.startswith(g.name))
+    flow = sc.environment.current
+    drift = (flow.speed * math.cos(flow.direction), flow.speed * math.sin(flow.direction))
+    x, y = (float(v) for v in traj.position[0][:2])
+    need = sc.ship.length / 2 + sc.ship.beam / 2
+    return escape_clearance(sc, x, y, float(traj.heading[0]), horizon, drift=drift) >= need
+
+
+def line(name: str, records: list[EpisodeRecord]) -> str:
+    s = summary(records)
+    return (f"{name}: {s['episodes']} episodes, success {s['success_rate']:.3f}, "
+            f"collision {s['collision_rate']:.3f}, timeout {s['timeout_rate']:.3f}, "
+            f"median min clearance {s['min_clearance_median']:.3f} u")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("policies", nargs="+")
@@ -53,10 +82,11 @@ def main() -> None:
     args = ap.parse_args()
     scenarios = variants(args.current, args.layouts)
     for policy in args.policies:
-        s = summary(run(scenarios, policy, episodes=args.episodes, seed=args.seed).records)
-        print(f"{policy}: {s['episodes']} episodes, success {s['success_rate']:.3f}, "
-              f"collision {s['collision_rate']:.3f}, timeout {s['timeout_rate']:.3f}, "
-              f"median min clearance {s['min_clearance_median']:.3f} u")
+        records = run(scenarios, policy, episodes=args.episodes, seed=args.seed,
+                      trajectories=True).records
+        print(line(policy, records))
+        room = [r for r in records if leaves_room(r)]
+        print(line(f"  {len(records) - len(room)} starts without room left out", room))
 
 
 if __name__ == "__main__":

@@ -1,9 +1,11 @@
-"""The generators' escape check (``escape_horizon``; smass_mj/scenarios/feasibility.py
-``can_escape``): a start where no steady rudder command keeps the hull clear is refused,
-and the check agrees with what the simulated ship does."""
+"""The generators' escape check (``escape_horizon``, ``escape_current``;
+smass_mj/scenarios/feasibility.py ``can_escape``): a start where no steady rudder command
+keeps the hull clear, in still water or in a current, is refused, and the check agrees
+with what the simulated ship does."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +14,14 @@ import pytest
 from smass_mj.envs import ShipEnv
 from smass_mj.errors import ScenarioError
 from smass_mj.scenarios import Arena, Box, Scenario, Target, load
-from smass_mj.scenarios.feasibility import can_escape, escape_clearance, steady_turn_clearance
+from smass_mj.scenarios.feasibility import (
+    can_escape,
+    current_drifts,
+    escape_clearance,
+    steady_turn_clearance,
+)
 from smass_mj.scenarios.generator import RandomLayout
+from smass_mj.sea.params import CurrentParams, Environment
 
 HORIZON = 3.0  # s, the train-* layouts' escape_horizon
 
@@ -123,5 +131,69 @@ def test_bad_escape_horizon_is_a_one_line_error(tmp_path: Path, value: str, word
     path = tmp_path / "g.toml"
     path.write_text(f'name = "g"\n[generator]\ncylinders = 2\nescape_horizon = {value}\n')
     with pytest.raises(ScenarioError, match="generator.escape_horizon") as err:
+        load(path)
+    assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_current_adds_its_drift_to_the_track() -> None:
+    # amidships the track over ground is the heading line at U + the current's component
+    sc = wall_ahead(2.5)
+    u = sc.ship.speed
+    for along in (0.2, -0.2):
+        run = (u + along) * 2.0
+        assert steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.0, 2.0, drift=(along, 0.0)
+                                     ) == pytest.approx(2.5 - run, abs=0.03)
+    # a cross current leaves the distance run toward the wall as in still water
+    assert steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.0, 2.0, drift=(0.0, 0.1)
+                                 ) == pytest.approx(2.5 - u * 2.0, abs=0.03)
+    assert steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.3, 2.0, drift=(0.0, 0.0)) == \
+        steady_turn_clearance(sc, 0.0, 0.0, 0.0, 0.3, 2.0)
+
+
+def test_a_following_current_closes_the_way_out_and_the_ship_agrees() -> None:
+    still = wall_ahead(1.2)
+    assert can_escape(still, HORIZON) and not collides_whatever_it_steers(still)
+    assert can_escape(still, HORIZON, drift=(-0.2, 0.0))  # a head current gives room
+    following = replace(still, environment=Environment(
+        current=CurrentParams(kind="uniform", speed=0.2, direction=0.0)))
+    assert not can_escape(still, HORIZON, drift=(0.2, 0.0))
+    assert collides_whatever_it_steers(following)
+
+
+def test_current_drifts_are_still_water_and_eight_directions() -> None:
+    assert current_drifts(0.0) == ((0.0, 0.0),)
+    drifts = current_drifts(0.2)
+    assert len(drifts) == 9 and drifts[0] == (0.0, 0.0)
+    assert all(np.hypot(*d) == pytest.approx(0.2) for d in drifts[1:])
+    assert drifts[1] == pytest.approx((0.2, 0.0)) and drifts[3] == pytest.approx((0.0, 0.2))
+
+
+def test_escape_current_layouts_leave_room_in_every_direction() -> None:
+    still = load("train-walls")
+    assert isinstance(still, RandomLayout) and still.escape_current == 0.0
+    checked = RandomLayout(**{**still.__dict__, "escape_current": 0.2})
+    refused = 0
+    for k in range(40):
+        seed = np.random.SeedSequence([7, k])
+        a, b = checked.sample(seed), still.sample(seed)
+        assert all(can_escape(a, HORIZON, drift=d) for d in current_drifts(0.2))
+        if all(can_escape(b, HORIZON, drift=d) for d in current_drifts(0.2)):
+            assert (a.start_x, a.start_y, a.obstacles) == (b.start_x, b.start_y, b.obstacles)
+        else:
+            refused += 1
+    assert refused > 0  # some still-water starts have no way out in a current
+
+
+@pytest.mark.parametrize("lines, words", [
+    ("escape_horizon = 3.0\nescape_current = -0.1", "must not be negative"),
+    ("escape_horizon = 3.0\nescape_current = 0.6", "between 0 and 0.5 u/s"),
+    ("escape_current = 0.1", "needs escape_horizon > 0"),
+    ('escape_horizon = 3.0\nescape_current = "fast"', "expected a number"),
+])
+def test_bad_escape_current_is_a_one_line_error(tmp_path: Path, lines: str, words: str
+                                                ) -> None:
+    path = tmp_path / "g.toml"
+    path.write_text(f'name = "g"\n[generator]\ncylinders = 2\n{lines}\n')
+    with pytest.raises(ScenarioError, match="generator.escape_current") as err:
         load(path)
     assert words in str(err.value) and "\n" not in str(err.value)

@@ -107,30 +107,33 @@ ESCAPE_RUDDER = (1.0, 0.5, 0.0, -0.5, -1.0)  # the escape check's commands, x ru
 
 
 def steady_turn_clearance(sc: Scenario, x: float, y: float, psi: float, command: float,
-                          horizon: float, dt: float = 0.05, stop_below: float = -math.inf
-                          ) -> float:
+                          horizon: float, dt: float = 0.05, stop_below: float = -math.inf,
+                          drift: tuple[float, float] = (0.0, 0.0)) -> float:
     """The smallest distance (u) from the hull centre to any surface along the track of a
     steady rudder ``command`` (rad, port negative) held for ``horizon`` (s) from the pose
-    ``x``, ``y`` (u), ``psi`` (rad, CCW from +x) at the speed U, rudder amidships and no
-    yaw rate at the start.
+    ``x``, ``y`` (u), ``psi`` (rad, CCW from +x) at the speed U through the water, rudder
+    amidships and no yaw rate at the start.
 
     The rudder moves toward ``command`` at the steering gear's rate; the heading follows
     the first-order Nomoto model ``T r' + r = K delta`` (the ship's linear model, the one
     the safety filter predicts with; an MMG hull's K and T are its linear approximation).
-    The track stops as soon as the distance falls below ``stop_below``.
+    ``drift`` (u/s, x and y) is a uniform current: the track over ground is the track
+    through the water plus ``drift`` x t, as the engine's hull forces act on the velocity
+    through the water. The track stops as soon as the distance falls below ``stop_below``.
     """
     ship = sc.ship
     decay = math.exp(-dt / ship.T)
     step = ship.rudder_rate * dt  # inf: the ideal rudder
     r = delta = t = 0.0
+    cx, cy = drift
     nearest = math.inf
     while t < horizon:
         delta = min(delta + step, command) if command >= delta else max(delta - step, command)
         steady = ship.K * delta
         r = steady + (r - steady) * decay  # exact for the rudder held over the step
         psi += r * dt
-        x += ship.speed * math.cos(psi) * dt
-        y += ship.speed * math.sin(psi) * dt
+        x += (ship.speed * math.cos(psi) + cx) * dt
+        y += (ship.speed * math.sin(psi) + cy) * dt
         t += dt
         nearest = min(nearest, sc.clearance(x, y))
         if nearest < stop_below:
@@ -139,19 +142,35 @@ def steady_turn_clearance(sc: Scenario, x: float, y: float, psi: float, command:
 
 
 def escape_clearance(sc: Scenario, x: float, y: float, psi: float, horizon: float,
-                     dt: float = 0.05) -> float:
+                     dt: float = 0.05, drift: tuple[float, float] = (0.0, 0.0)) -> float:
     """The largest :func:`steady_turn_clearance` (u) of the five escape commands (hard
     over, half and amidships to either side: ``ESCAPE_RUDDER`` x ``ship.rudder_limit``)
-    from the pose ``x``, ``y``, ``psi``: about the most room steering can keep over
-    ``horizon`` (s) from there. The best steering keeps at least this much; a sequence of
-    commands that are not steady can keep a little more."""
-    return max(steady_turn_clearance(sc, x, y, psi, f * sc.ship.rudder_limit, horizon, dt)
+    from the pose ``x``, ``y``, ``psi`` in a uniform current ``drift`` (u/s): about the
+    most room steering can keep over ``horizon`` (s) from there. The best steering keeps
+    at least this much; a sequence of commands that are not steady can keep a little
+    more."""
+    return max(steady_turn_clearance(sc, x, y, psi, f * sc.ship.rudder_limit, horizon, dt,
+                                     drift=drift)
                for f in ESCAPE_RUDDER)
 
 
-def can_escape(sc: Scenario, horizon: float, dt: float = 0.05) -> bool:
+ESCAPE_DIRECTIONS = 8  # current directions the escape check in a current tries (every 45 deg)
+
+
+def current_drifts(speed: float) -> tuple[tuple[float, float], ...]:
+    """Still water and a uniform current of ``speed`` (u/s) flowing to each of
+    ``ESCAPE_DIRECTIONS`` directions (0, 45, ... deg CCW from +x): the drifts
+    :func:`can_escape` tries when a generator's ``escape_current`` is set."""
+    if speed == 0.0:
+        return ((0.0, 0.0),)
+    steps = [2.0 * math.pi * k / ESCAPE_DIRECTIONS for k in range(ESCAPE_DIRECTIONS)]
+    return ((0.0, 0.0), *((speed * math.cos(a), speed * math.sin(a)) for a in steps))
+
+
+def can_escape(sc: Scenario, horizon: float, dt: float = 0.05,
+               drift: tuple[float, float] = (0.0, 0.0)) -> bool:
     """Whether some steady rudder command keeps the ship clear for ``horizon`` (s) from
-    its start.
+    its start, in a uniform current ``drift`` (u/s; still water by default).
 
     From the start pose (the scenario's heading, or facing the first target), each of the
     five escape commands (:func:`escape_clearance`) is tracked by
@@ -164,7 +183,8 @@ def can_escape(sc: Scenario, horizon: float, dt: float = 0.05) -> bool:
     """
     need = sc.ship.length / 2 + sc.ship.beam / 2
     return any(steady_turn_clearance(sc, sc.start_x, sc.start_y, sc.heading0,
-                                     f * sc.ship.rudder_limit, horizon, dt, stop_below=need)
+                                     f * sc.ship.rudder_limit, horizon, dt, stop_below=need,
+                                     drift=drift)
                >= need for f in ESCAPE_RUDDER)
 
 
@@ -177,5 +197,6 @@ def check_feasible(sc: Scenario) -> None:
                             f"{clear:g} u) joins the start and every target in order")
 
 
-__all__ = ["VALIDATION_RESOLUTION", "can_escape", "cell", "check_feasible", "escape_clearance",
-           "grid_axes", "reachable", "steady_turn_clearance"]
+__all__ = ["ESCAPE_DIRECTIONS", "VALIDATION_RESOLUTION", "can_escape", "cell", "check_feasible",
+           "current_drifts", "escape_clearance", "grid_axes", "reachable",
+           "steady_turn_clearance"]

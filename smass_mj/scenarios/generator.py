@@ -25,7 +25,7 @@ from smass_mj.errors import ScenarioError
 from smass_mj.params import RewardParams, SensorParams, ShipParams
 from smass_mj.scenarios import limits as lim
 from smass_mj.scenarios.environment import EnvironmentRanges, parse_environment_ranges
-from smass_mj.scenarios.feasibility import can_escape, reachable
+from smass_mj.scenarios.feasibility import can_escape, current_drifts, reachable
 from smass_mj.scenarios.schema import (
     Arena,
     Box,
@@ -43,7 +43,7 @@ MAX_ESCAPE_HORIZON = 60.0  # s: the escape check's five tracks cost up to 6000 c
 GENERATOR_KEYS = {"cylinders", "boxes", "bays", "arena_size", "radius", "half_size",
                   "box_thickness", "bay_width", "bay_depth", "targets", "target_distance",
                   "clearance", "corridor", "target_guard", "target_gap", "target_radius",
-                  "wall_margin", "max_tries", "escape_horizon"}
+                  "wall_margin", "max_tries", "escape_horizon", "escape_current"}
 
 
 class LayoutGenerator(abc.ABC):
@@ -121,6 +121,11 @@ class RandomLayout(LayoutGenerator):
             manoeuvre: where no steady rudder command keeps the hull clear for this long
             (s; :func:`smass_mj.scenarios.feasibility.can_escape`), as when an obstacle
             lies nearer ahead than the ship's advance. 0: no such check.
+        escape_current: with ``escape_horizon``, the start must also leave that room in a
+            uniform current of this speed (u/s) flowing to any of 8 directions (every 45
+            deg; :func:`smass_mj.scenarios.feasibility.current_drifts`), as for layouts
+            sailed in a current drawn per episode up to that speed. 0 (the default):
+            still water only, every layout as without the key.
         environment: the sea and sensors, whose numbers may be ranges drawn per layout
             (and per episode in the engine); still water by default.
     """
@@ -144,6 +149,7 @@ class RandomLayout(LayoutGenerator):
     target_gap: tuple[float, float] = (0.0, 0.6)
     wall_margin: float = 1.0
     escape_horizon: float = 0.0
+    escape_current: float = 0.0
     max_tries: int = 200
     ship: ShipParams = field(default_factory=ShipParams)
     sensor: SensorParams = field(default_factory=SensorParams)
@@ -189,6 +195,11 @@ class RandomLayout(LayoutGenerator):
         lim.within(src, g + "target_guard", self.target_guard, 0.0, 1.0, "", "a probability")
         lim.within(src, g + "escape_horizon", self.escape_horizon, 0.0, MAX_ESCAPE_HORIZON,
                    "s", "escape horizon")
+        lim.within(src, g + "escape_current", self.escape_current, 0.0, self.ship.speed,
+                   "u/s", "a current the ship can stem: at most its speed")
+        if self.escape_current > 0.0 and self.escape_horizon == 0.0:
+            lim.fail(src, g + "escape_current", "needs escape_horizon > 0 (the check it "
+                     "extends to a current)")
         lim.check_tries(src, g + "max_tries", self.max_tries)
         lim.check_time_limit(src, self.time_limit)
         lim.check_params(self.ship, self.sensor, self.reward, src)
@@ -224,7 +235,9 @@ class RandomLayout(LayoutGenerator):
                 description=self.description, tags=self.tags, source=self.source,
             )
             if (self._clear(sc)
-                    and (self.escape_horizon == 0.0 or can_escape(sc, self.escape_horizon))
+                    and (self.escape_horizon == 0.0
+                         or all(can_escape(sc, self.escape_horizon, drift=d)
+                                for d in current_drifts(self.escape_current)))
                     and reachable(sc, self.clearance, resolution=0.1)):
                 return replace(sc, environment=self.environment.sample(rng))
         raise ScenarioError(f"{self.source}: generator: no feasible layout in "
@@ -340,6 +353,7 @@ def parse_generator(data: Mapping[str, Any], source: str, default_name: str) -> 
         target_gap=_range(g, "target_gap", defaults.target_gap, positive=False),
         wall_margin=g.number("wall_margin", defaults.wall_margin, nonnegative=True),
         escape_horizon=g.number("escape_horizon", defaults.escape_horizon, nonnegative=True),
+        escape_current=g.number("escape_current", defaults.escape_current, nonnegative=True),
         max_tries=g.integer("max_tries", defaults.max_tries, minimum=1),
         ship=parse_ship(r.sub("ship")),
         sensor=parse_params(r.sub("sensor"), SensorParams, SensorParams(), {}),
