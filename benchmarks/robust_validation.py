@@ -15,7 +15,9 @@ episode's own start pose (after the jitter) some steady escape command keeps the
 clear for the generators' escape horizon with the current's drift
 (:func:`smass_mj.scenarios.feasibility.escape_clearance`, the check ``escape_current``
 makes when it draws layouts). A following current can carry a ship onto an obstacle
-ahead that still water leaves it room to turn from; no policy avoids those collisions.
+ahead that still water leaves it room to turn from. The check is conservative (steady
+commands only, the hull as a circle of half a length plus half a beam), so some of
+those starts still end well.
 """
 
 from __future__ import annotations
@@ -51,13 +53,18 @@ def variants(current: float, layouts: int) -> list[Scenario]:
     return out
 
 
-def leaves_room(rec: EpisodeRecord) -> bool:
+def escape_horizons() -> dict[str, float]:
+    """Each validation generator's escape horizon (s; 3 for the train-* layouts)."""
+    gens = [load(name) for name in GENERATORS]
+    return {g.name: g.escape_horizon for g in gens if isinstance(g, RandomLayout)}
+
+
+def leaves_room(rec: EpisodeRecord, horizons: dict[str, float]) -> bool:
     """Whether the episode's start pose leaves the ship a way out in its current: some
     escape command keeps the hull centre half a length plus half a beam from every
-    surface for the generator's escape horizon (3 s for the train-* layouts)."""
+    surface for its generator's escape horizon (``horizons``, by generator name)."""
     sc, traj = rec.layout, rec.trajectory
-    horizon = next(g.escape_horizon for g in map(load, GENERATORS)
-                   if isinstance(g, RandomLayout) and sc.name.startswith(g.name))
+    horizon = next(h for name, h in horizons.items() if sc.name.startswith(name + "-"))
     flow = sc.environment.current
     drift = (flow.speed * math.cos(flow.direction), flow.speed * math.sin(flow.direction))
     x, y = (float(v) for v in traj.position[0][:2])
@@ -81,11 +88,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     scenarios = variants(args.current, args.layouts)
+    horizons = escape_horizons()
     for policy in args.policies:
         records = run(scenarios, policy, episodes=args.episodes, seed=args.seed,
                       trajectories=True).records
         print(line(policy, records))
-        room = [r for r in records if leaves_room(r)]
+        room = [r for r in records if leaves_room(r, horizons)]
         print(line(f"  {len(records) - len(room)} starts without room left out", room))
 
 
