@@ -123,18 +123,6 @@ def test_generated_layouts_pass_it_and_differ_only_where_it_refuses() -> None:
     assert refused > 0  # train-walls without the check draws such starts
 
 
-@pytest.mark.parametrize("value, words", [("-1.0", "must not be negative"),
-                                          ("100.0", "between 0 and 60 s"),
-                                          ('"long"', "expected a number")])
-def test_bad_escape_horizon_is_a_one_line_error(tmp_path: Path, value: str, words: str
-                                                ) -> None:
-    path = tmp_path / "g.toml"
-    path.write_text(f'name = "g"\n[generator]\ncylinders = 2\nescape_horizon = {value}\n')
-    with pytest.raises(ScenarioError, match="generator.escape_horizon") as err:
-        load(path)
-    assert words in str(err.value) and "\n" not in str(err.value)
-
-
 def test_a_current_adds_its_drift_to_the_track() -> None:
     # amidships the track over ground is the heading line at U + the current's component
     sc = wall_ahead(2.5)
@@ -184,16 +172,19 @@ def test_escape_current_layouts_leave_room_in_every_direction() -> None:
     assert refused > 0  # some still-water starts have no way out in a current
 
 
-@pytest.mark.parametrize("lines, words", [
-    ("escape_horizon = 3.0\nescape_current = -0.1", "must not be negative"),
-    ("escape_horizon = 3.0\nescape_current = 0.6", "between 0 and 0.5 u/s"),
-    ("escape_current = 0.1", "needs escape_horizon > 0"),
-    ('escape_horizon = 3.0\nescape_current = "fast"', "expected a number"),
+@pytest.mark.parametrize("key, lines, words", [
+    ("escape_horizon", "escape_horizon = -1.0", "must not be negative"),
+    ("escape_horizon", "escape_horizon = 100.0", "between 0 and 60 s"),
+    ("escape_horizon", 'escape_horizon = "long"', "expected a number"),
+    ("escape_current", "escape_horizon = 3.0\nescape_current = -0.1", "must not be negative"),
+    ("escape_current", "escape_horizon = 3.0\nescape_current = 0.6", "between 0 and 0.5 u/s"),
+    ("escape_current", "escape_current = 0.1", "needs escape_horizon > 0"),
+    ("escape_current", 'escape_horizon = 3.0\nescape_current = "fast"', "expected a number"),
 ])
-def test_bad_escape_current_is_a_one_line_error(tmp_path: Path, lines: str, words: str
-                                                ) -> None:
+def test_bad_escape_keys_are_one_line_errors(tmp_path: Path, key: str, lines: str, words: str
+                                             ) -> None:
     path = tmp_path / "g.toml"
     path.write_text(f'name = "g"\n[generator]\ncylinders = 2\n{lines}\n')
-    with pytest.raises(ScenarioError, match="generator.escape_current") as err:
+    with pytest.raises(ScenarioError, match=f"generator.{key}") as err:
         load(path)
     assert words in str(err.value) and "\n" not in str(err.value)
