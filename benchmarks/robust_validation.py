@@ -13,7 +13,7 @@ collision and timeout rates and median minimum clearance over the same episodes,
 the same over the episodes whose start leaves room in their current: from the
 episode's own start pose (after the jitter) some steady escape command keeps the hull
 clear for the generators' escape horizon with the current's drift
-(:func:`smass_mj.scenarios.feasibility.escape_clearance`, the check ``escape_current``
+(:func:`smass_mj.scenarios.feasibility.can_escape`, the check ``escape_current``
 makes when it draws layouts). A following current can carry a ship onto an obstacle
 ahead that still water leaves it room to turn from. The check is conservative (steady
 commands only, the hull as a circle of half a length plus half a beam), so some of
@@ -29,7 +29,7 @@ from dataclasses import replace
 from smass_mj.evaluation.runner import EpisodeRecord, run, summary
 from smass_mj.evaluation.suites import validation_layouts
 from smass_mj.scenarios import Scenario, load
-from smass_mj.scenarios.feasibility import escape_clearance
+from smass_mj.scenarios.feasibility import can_escape
 from smass_mj.scenarios.generator import RandomLayout
 from smass_mj.sea.params import CurrentParams
 
@@ -60,16 +60,15 @@ def escape_horizons() -> dict[str, float]:
 
 
 def leaves_room(rec: EpisodeRecord, horizons: dict[str, float]) -> bool:
-    """Whether the episode's start pose leaves the ship a way out in its current: some
-    escape command keeps the hull centre half a length plus half a beam from every
-    surface for its generator's escape horizon (``horizons``, by generator name)."""
+    """Whether the episode's start pose leaves the ship a way out in its current
+    (:func:`smass_mj.scenarios.feasibility.can_escape` from that pose, for its generator's
+    escape horizon: ``horizons``, by generator name)."""
     sc, traj = rec.layout, rec.trajectory
     horizon = next(h for name, h in horizons.items() if sc.name.startswith(name + "-"))
     flow = sc.environment.current
     drift = (flow.speed * math.cos(flow.direction), flow.speed * math.sin(flow.direction))
     x, y = (float(v) for v in traj.position[0][:2])
-    need = sc.ship.length / 2 + sc.ship.beam / 2
-    return escape_clearance(sc, x, y, float(traj.heading[0]), horizon, drift=drift) >= need
+    return can_escape(sc, horizon, drift=drift, pose=(x, y, float(traj.heading[0])))
 
 
 def line(name: str, records: list[EpisodeRecord]) -> str:

@@ -99,6 +99,11 @@ def test_can_escape_is_escape_clearance_against_the_hull() -> None:
         sc = wall_ahead(d)
         assert can_escape(sc, HORIZON) == (escape_clearance(sc, 0.0, 0.0, 0.0, HORIZON)
                                            >= half_hull)
+        # from another pose: the same test there (a wall behind the ship leaves room)
+        assert can_escape(sc, HORIZON, pose=(0.0, 0.0, np.pi)) == (
+            escape_clearance(sc, 0.0, 0.0, np.pi, HORIZON) >= half_hull)
+    assert not can_escape(wall_ahead(0.6), HORIZON)
+    assert can_escape(wall_ahead(0.6), HORIZON, pose=(0.0, 0.0, np.pi))
 
 
 def test_a_longer_horizon_is_stricter() -> None:

@@ -168,11 +168,13 @@ def current_drifts(speed: float) -> tuple[tuple[float, float], ...]:
 
 
 def can_escape(sc: Scenario, horizon: float, dt: float = 0.05,
-               drift: tuple[float, float] = (0.0, 0.0)) -> bool:
+               drift: tuple[float, float] = (0.0, 0.0),
+               pose: tuple[float, float, float] | None = None) -> bool:
     """Whether some steady rudder command keeps the ship clear for ``horizon`` (s) from
     its start, in a uniform current ``drift`` (u/s; still water by default).
 
-    From the start pose (the scenario's heading, or facing the first target), each of the
+    From the start pose (the scenario's heading, or facing the first target; or ``pose``,
+    x and y in u and the heading in rad, such as an episode's jittered start), each of the
     five escape commands (:func:`escape_clearance`) is tracked by
     :func:`steady_turn_clearance`. True when one of these tracks keeps the hull centre
     half a length plus half a beam from every surface (the hull clear of it) for
@@ -181,10 +183,10 @@ def can_escape(sc: Scenario, horizon: float, dt: float = 0.05,
     but certain however the ship steers, while the geometric check (:func:`reachable`)
     still finds a path.
     """
+    x, y, psi = pose if pose is not None else (sc.start_x, sc.start_y, sc.heading0)
     need = sc.ship.length / 2 + sc.ship.beam / 2
-    return any(steady_turn_clearance(sc, sc.start_x, sc.start_y, sc.heading0,
-                                     f * sc.ship.rudder_limit, horizon, dt, stop_below=need,
-                                     drift=drift)
+    return any(steady_turn_clearance(sc, x, y, psi, f * sc.ship.rudder_limit, horizon, dt,
+                                     stop_below=need, drift=drift)
                >= need for f in ESCAPE_RUDDER)
 
 
