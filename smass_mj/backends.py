@@ -65,6 +65,7 @@ class Backend(Protocol):
 
     def advance(self, plan: np.ndarray, contacts: np.ndarray) -> None: ...
     def reset(self, ids: np.ndarray) -> None: ...
+    def contacts_now(self, ids: np.ndarray) -> np.ndarray: ...
     def ray(self, pnt: np.ndarray, vec: np.ndarray, exclude: int, cutoff: float,
             ids: np.ndarray | None = None) -> np.ndarray: ...
 
@@ -85,6 +86,7 @@ class BatchBackend:
         self.batch = batch.Batch(model, nsim, nthread, persistent=False)
         b = self.batch
         self.calls = BatchCalls(b)
+        self._ncon = b.bind("ncon")  # an output of every call, read by contacts_now
         self.qpos = b.bind("qpos")
         self.qvel = b.bind("qvel")
         self.qfrc_applied = b.bind("qfrc_applied")
@@ -113,6 +115,15 @@ class BatchBackend:
         if not self._records or self._records[0][2] is not contacts:
             self._records = [("ncon", 0, contacts)]
         self.calls.rollout(plan, QFRC_APPLIED, contacts, self._records)
+
+    def contacts_now(self, ids: np.ndarray) -> np.ndarray:
+        """The contact count of simulations ``ids`` (sorted, unique) at their current
+        pose: MuJoCo's position stage (kinematics and collision detection), which changes
+        no state a step reads. A step counts the contacts of the pose it starts from, so
+        the pose a decision ends in is only seen by this call or the next step."""
+        ids = np.asarray(ids, dtype=np.int32)
+        self.batch.forward(ids, mujoco.mjtStage.mjSTAGE_POS)
+        return self._ncon[ids].astype(np.int32)
 
     def reset(self, ids: np.ndarray) -> None:
         """Reset simulations ``ids`` to the model's defaults: each simulation of a batch is
@@ -176,6 +187,11 @@ class SerialBackend:
             d.qfrc_applied[:] = plan[0, k]
             mujoco.mj_step(m, d)
             contacts[0, k] = d.ncon
+
+    def contacts_now(self, ids: np.ndarray) -> np.ndarray:
+        """As :meth:`BatchBackend.contacts_now` (``ids`` is ``[0]``)."""
+        mujoco.mj_fwdPosition(self.model, self.data)
+        return np.full(len(ids), self.data.ncon, dtype=np.int32)
 
     def reset(self, ids: np.ndarray) -> None:
         if len(ids):

@@ -15,6 +15,7 @@ are clockwise from the bow, in rad, in (-pi, pi]: positive to starboard.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -25,7 +26,12 @@ import numpy as np
 from smass_mj.backends import Backend, BatchBackend, SerialBackend
 from smass_mj.info import InfoTable
 from smass_mj.layouts import LayoutPool, ScenarioMix, start_pose, write_targets
-from smass_mj.options import CONTINUOUS_RUDDER_DEG, DISCRETE_RUDDER_DEG, EngineOptions
+from smass_mj.options import (
+    CONTINUOUS_RUDDER_DEG,
+    DISCRETE_RUDDER_DEG,
+    EngineOptions,
+    check_seed,
+)
 from smass_mj.params import SensorParams, ShipParams
 from smass_mj.safety.params import load_safety
 from smass_mj.scenarios import Scenario, ScenarioSource
@@ -34,7 +40,7 @@ from smass_mj.stages import observation
 from smass_mj.stages.command import command
 from smass_mj.stages.encounters import encounters
 from smass_mj.stages.params import StepParams
-from smass_mj.stages.physics import physics
+from smass_mj.stages.physics import final_contacts, physics
 from smass_mj.stages.progress import begin_targets, progress
 from smass_mj.stages.reward import TERMS, reward
 from smass_mj.stages.safety import SafetyGeometry, begin_safety, safety
@@ -89,8 +95,9 @@ class Engine:
                  seed: int | None = None, backend: str = "auto") -> None:
         self.options = o = options or EngineOptions()
         o.validate()
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if not isinstance(num_envs, numbers.Integral) or isinstance(num_envs, bool) \
+                or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if backend not in ("auto", "batch", "serial") or (backend == "serial" and num_envs > 1):
             raise ValueError(f"backend must be auto, batch or serial (serial for one env), "
                              f"got {backend!r}")
@@ -113,6 +120,8 @@ class Engine:
         self.shield = Shield.make(self.params, n, safety_params.shield) if o.shield else None
         self.state = _allocate(self.backend, n, k, self.slots.targets, self.sensor.beams,
                                o.n_substeps, self.model.nv)
+        if seed is not None:
+            check_seed(seed)
         self.seed = int(np.random.SeedSequence().entropy % 2**63) if seed is None else int(seed)
         self.rngs = [np.random.default_rng([self.seed, i]) for i in range(n)]
         self.scenarios: list[Scenario | None] = self.mix.current
@@ -140,6 +149,7 @@ class Engine:
             actions = shield(self.observed_state, p, self.shield, actions)
         command(s, p, actions)
         physics(s, p, self.backend, self.sea)
+        final_contacts(s, p, self.backend)
         sense(s, p, self.backend)
         progress(s, p)
         safety(s, p, self.safety)
@@ -171,6 +181,7 @@ class Engine:
         defaulting to i; None leaves it. ``stream=0`` replays what a single env reset
         with ``seed`` does."""
         if seed is not None:
+            check_seed(seed)
             self.rngs[i] = np.random.default_rng([int(seed), i if stream is None else stream])
 
     def reset(self, ids: np.ndarray | Sequence[int]) -> np.ndarray:
@@ -190,6 +201,7 @@ class Engine:
                 write_targets(s, i, sc)
                 write_layout(self.backend, i, self.index, sc)
                 self.scenarios[i] = sc
+                self.infos_table.scenario_changed(i)
             x, y, psi = start_pose(sc, self.rngs[i], self.options.start_jitter)
             s.hulls.qpos[i, 0] = (x, y, psi)
             s.hulls.qvel[i, 0] = (self.ship.speed * math.cos(psi),

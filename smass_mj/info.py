@@ -119,6 +119,14 @@ class InfoTable:
         self._one = [(f.name, _reader(f, state)) for f in self.fields]
         self._ships = [(f.name, _reader(f, state)) for f in SHIP_FIELDS]
         self._names: dict[int, tuple[Scenario | None, list[str]]] = {}  # by id(scenario)
+        self._scenario_names = np.array([""] * len(scenarios), dtype=object)
+        for i in range(len(scenarios)):
+            self.scenario_changed(i)
+
+    def scenario_changed(self, i: int) -> None:
+        """Env i runs a new scenario (``scenarios[i]``): its name in the infos."""
+        sc = self.scenarios[i]
+        self._scenario_names[i] = sc.name if sc is not None else ""
 
     def one(self, i: int) -> dict[str, Any]:
         """The info dict of env i, in Python values."""
@@ -155,6 +163,7 @@ class InfoTable:
                 out[f.name] = {name: a[:, k].copy() for k, name in enumerate(TERMS)}
             else:
                 out[f.name] = a.copy()
+        out["scenario"] = self._scenario_names.copy()
         if self.ships:
             enc, judged = self.state.encounters, self.state.judgement
             out.update(encounter_codes=enc.code.copy(), dcpa=enc.dcpa.copy(),

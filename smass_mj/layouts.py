@@ -9,6 +9,7 @@ obstacles into an env; :func:`start_pose` draws its start with the start jitter.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,10 +59,19 @@ class ScenarioMix:
 
     def __init__(self, scenario: ScenarioSource | str | Sequence[ScenarioSource | str],
                  num_envs: int, pool_size: int, pool_seed: int) -> None:
-        specs = [scenario] if isinstance(scenario, str | Scenario | LayoutGenerator) else list(
-            scenario)
+        one = str | os.PathLike | Scenario | LayoutGenerator
+        if isinstance(scenario, one):
+            specs = [scenario]
+        elif isinstance(scenario, Sequence) and all(isinstance(s, one) for s in scenario):
+            specs = list(scenario)
+        else:
+            raise ScenarioError(f"scenario must be a name, a file path, a scenario or a list "
+                                f"of them, got {type(scenario).__name__} {scenario!r}"[:200])
         if not specs:
             raise ScenarioError("no scenario given")
+        if len(specs) > num_envs:
+            raise ScenarioError(f"a mix of {len(specs)} scenarios needs at least {len(specs)} "
+                                f"envs (env i runs scenario i % {len(specs)}), got {num_envs}")
         self.sources: list[ScenarioSource] = [load(s) for s in specs]
         first = self.sources[0]
         for s in self.sources[1:]:

@@ -50,6 +50,8 @@ class EngineOptions:
                                  f", got {type(v).__name__} {v!r}")
         if self.layout_pool < 1:
             raise ValueError(f"layout_pool must be >= 1, got {self.layout_pool}")
+        if self.layout_seed < 0:
+            raise ValueError(f"layout_seed must be >= 0, got {self.layout_seed}")
         if self.rudder_rate is not None and not (self.rudder_rate > 0):
             raise ValueError(f"rudder_rate must be positive (deg/s), got {self.rudder_rate}")
         if self.n_substeps < 1 or not (self.timestep > 0):
@@ -61,17 +63,42 @@ class EngineOptions:
                 raise ValueError(f"{key} must be True or False, got {getattr(self, key)!r}")
 
 
+def check_seed(seed: object) -> None:
+    """ValueError unless ``seed`` is a non-negative integer (a float, string or bool seed
+    would be taken as some other seed without a word)."""
+    if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {type(seed).__name__} "
+                         f"{seed!r}")
+
+
+def _jitter(value: object) -> tuple[float, float]:
+    """``start_jitter`` as (position std, heading std), or ValueError saying why not."""
+    bad = ValueError(f"start_jitter must be (position std in u, heading std in deg), two "
+                     f"finite numbers >= 0, got {value!r}"[:200])
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__") or len(value) != 2:
+        raise bad
+    if not all(isinstance(x, numbers.Real) and not isinstance(x, bool) for x in value):
+        raise bad
+    sj = (float(value[0]), float(value[1]))
+    if not all(0 <= x < float("inf") for x in sj):
+        raise bad
+    if sj[1] > 360.0:  # a heading std beyond a turn is no jitter anyone means
+        raise ValueError(f"start_jitter: heading std must be at most 360 deg, got {sj[1]:g}")
+    return sj
+
+
 def engine_options(observation: str = "default", reward: str = "default",
                    action: str = "discrete", rudder_rate: float | None = None,
                    start_jitter: tuple[float, float] | None = None, target_ship_obs: int = 0,
                    n_substeps: int = 2, timestep: float = 0.1,
-                   layout_pool: int = 1024, shield: bool = False,
+                   layout_pool: int = 1024, layout_seed: int = 0, shield: bool = False,
                    velocity_obs: bool = False, course_obs: bool = False) -> EngineOptions:
     """Build engine options from the env keyword arguments (see docs/env.md).
 
     ``rudder_rate`` is the steering-gear rate in deg/s (``float("inf")``: the ideal command
     rudder; None: the scenario's ship); ``start_jitter`` is (position std in u, heading std
-    in deg), default (0.1, 5.0); (0, 0) starts exactly at the scenario's pose. ``shield``
+    in deg), default (0.1, 5.0); (0, 0) starts exactly at the scenario's pose.
+    ``layout_pool`` and ``layout_seed`` choose a generator's layouts. ``shield``
     puts the safety filter before each decision (docs/evaluation.md); ``velocity_obs``
     appends the own ship's velocity over ground in body axes and ``course_obs`` the
     current target's bearing from the course over ground (docs/env.md).
@@ -79,12 +106,9 @@ def engine_options(observation: str = "default", reward: str = "default",
     opts = EngineOptions(observation=observation, reward=reward, action=action,
                          rudder_rate=rudder_rate, target_ship_obs=target_ship_obs,
                          n_substeps=n_substeps, timestep=timestep, layout_pool=layout_pool,
-                         shield=shield, velocity_obs=velocity_obs, course_obs=course_obs)
+                         layout_seed=layout_seed, shield=shield, velocity_obs=velocity_obs,
+                         course_obs=course_obs)
     if start_jitter is not None:
-        sj = tuple(float(x) for x in start_jitter)
-        if len(sj) != 2 or not all(0 <= x < float("inf") for x in sj):
-            raise ValueError(f"start_jitter must be (position std, heading std), finite and "
-                             f">= 0, got {start_jitter!r}")
-        opts = EngineOptions(**{**opts.__dict__, "start_jitter": sj})
+        opts = EngineOptions(**{**opts.__dict__, "start_jitter": _jitter(start_jitter)})
     opts.validate()
     return opts

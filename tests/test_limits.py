@@ -265,3 +265,45 @@ def test_the_limits_agree_with_the_engine_and_the_world() -> None:
     # The rendered world of the smallest, thinnest hull compiles (its mesh is scaled by both).
     tiny = replace(S, length=limits.LENGTH[0], beam=limits.BEAM_FRACTION[0] * limits.LENGTH[0])
     build_world(Slots(1, 1, 1, 1), tiny, SensorParams(), limits.PHYSICS_STEP, scene=True)
+
+
+# --- the sea and the start: what a file could ask for that no run survives -------------
+
+
+@pytest.mark.parametrize(("extra", "words"), [
+    # a current of 10 u/s carried the hull through a 0.1 u wall between two steps
+    ("[environment.current]\nspeed = 10.0\ndirection_deg = 270.0",
+     ("environment.current", "peak speed", "1.5 u/s")),
+    ('[environment.current]\ntype = "grid"\nu = [[0.0, 3.0], [0.0, 0.0]]\n'
+     "v = [[0.0, 0.0], [0.0, 0.0]]", ("environment.current", "got 3")),
+    ("[start]\nposition = [-3.0, 0.0]\nheading_deg = 1e12",
+     ("start.heading_deg", "-360 and 360 deg")),
+    ("[[target_ships]]\nposition = [-3.1, 0.0]\nheading_deg = 180.0",
+     ("target_ships[0].position", "less than a hull length")),
+    ("[[target_ships]]\nposition = [2.0, 0.0]\nheading_deg = 180.0\nwaypoints = [[0.0, 0.0]]",
+     ("target_ships[0].waypoints", "only with behaviour 'waypoints'")),
+    ('[[target_ships]]\nposition = [2.0, 0.0]\nheading_deg = 180.0\nbehaviour = "rudder"\n'
+     "rudder_deg = 1000.0", ("target_ships[0].rudder_deg", "rudder limit")),
+])
+def test_a_sea_or_start_no_run_survives_is_refused(tmp_path: Path, extra: str,
+                                                   words: tuple[str, ...]) -> None:
+    text = BASE.replace("[start]\nposition = [-3.0, 0.0]\n", "") if "[start]" in extra else BASE
+    refused(write(tmp_path, text + "\n" + extra + "\n"), *words)
+
+
+def test_the_fastest_current_the_bound_allows_loads(tmp_path: Path) -> None:
+    # the default 0.4 u hull at 0.5 u/s: 0.5 L / 0.1 s - U = 1.5 u/s of current
+    load(write(tmp_path, BASE + "\n[environment.current]\nspeed = 1.5\n"))
+
+
+def test_a_generators_current_range_is_checked_at_its_top(tmp_path: Path) -> None:
+    text = ('name = "g"\ntime_limit = 60.0\n[generator]\ncylinders = 2\n'
+            "arena_size = [10.0, 8.0]\n[environment.current]\nspeed = [0.0, 5.0]\n")
+    refused(write(tmp_path, text), "environment.current", "got 5")
+
+
+def test_half_a_decision_rounds_up_whatever_the_binary_rounding() -> None:
+    from smass_mj.sea.params import steps_of
+
+    # 0.3 / 0.2 is 1.4999999999999998 in binary; 0.5 / 0.2 is 2.5 exactly
+    assert [steps_of(d, 0.2) for d in (0.1, 0.3, 0.5, 0.7, 0.29, 0.31)] == [1, 2, 3, 4, 1, 2]

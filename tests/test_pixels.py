@@ -66,6 +66,21 @@ def test_single_env_pixels_pass_the_gymnasium_checker() -> None:
     env.close()
 
 
+def test_a_dropped_env_leaves_another_envs_images_intact() -> None:
+    import gc
+
+    env = ShipEnv(AHEAD, observation="pixels", pixel_size=24)
+    first, _ = env.reset(seed=0)
+    env = ShipEnv(AHEAD, observation="pixels", pixel_size=24)  # the first one unclosed
+    gc.collect()  # its render context is freed in its own GL context, not the new one's
+    again, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(again, first)
+    env.close()
+    with pytest.raises(RuntimeError, match="after close"):  # not a state vector
+        env.reset(seed=0)
+    env.close()
+
+
 def test_tiled_batches_are_the_single_renders() -> None:
     from smass_mj.render.camera import ShipCamera
 

@@ -63,6 +63,27 @@ class ColregsConformance(test_utils.EnvironmentTestMixin, unittest.TestCase):
             yield np.int64(STRAIGHT)
 
 
+class FlatObservationConformance(test_utils.EnvironmentTestMixin, unittest.TestCase):
+    """``flat_observation=True``: the spec is the one flat array the observations are."""
+
+    def make_object_under_test(self):
+        return suite.load("env1", "navigate", task_kwargs={"random": 0},
+                          environment_kwargs={"flat_observation": True})
+
+    def make_action_sequence(self):
+        for _ in range(60):
+            yield np.int64(STRAIGHT)
+
+    def test_the_flat_spec_is_the_gymnasium_observation(self):
+        from smass_mj.envs import ShipEnv
+
+        spec = self.make_object_under_test().observation_spec()
+        space = ShipEnv("env1").observation_space
+        assert list(spec) == ["observations"] and spec["observations"].shape == space.shape
+        np.testing.assert_array_equal(spec["observations"].minimum, space.low)
+        np.testing.assert_array_equal(spec["observations"].maximum, space.high)
+
+
 def test_all_tasks_and_registry():
     assert set(suite.TASKS) == {"navigate", "colregs"}
     assert ("env1", "navigate") in suite.ALL_TASKS

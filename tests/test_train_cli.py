@@ -75,6 +75,6 @@ def test_a_reward_override_reaches_the_engine_and_the_run(tmp_path):
     assert evaluated["episodes"] == 2  # train-walls, listed twice, is evaluated once
     config = load_config(out / "config.toml")
     assert config.reward == {"ship_proximity": 4.0}
-    env = make_vec(training_sources(config), 2, seed=0)
+    env = make_vec(training_sources(config), 3, seed=0)
     assert env.engine.mix.reward.ship_proximity == 4.0
     env.close()

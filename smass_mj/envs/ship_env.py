@@ -65,6 +65,7 @@ class ShipEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.engine.dt)}
         self._render_args = (render_width, render_height, camera)
         self._renderer: Any = None
+        self._ended = False  # the episode terminated or was truncated: reset() is next
 
     @property
     def ship(self) -> ShipParams:
@@ -78,17 +79,27 @@ class ShipEnv(gym.Env):
         super().reset(seed=seed)
         self.engine.seed_env(0, seed)
         obs = self.engine.reset([0])
+        self._ended = False
         if self._renderer is not None:
             self._renderer.reset_trail()
         return self._observation(obs), self.engine.info(0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._ended:  # stepping on would charge the end again (a collision's penalty)
+            raise RuntimeError("the episode has ended (terminated or truncated); call reset() "
+                               "to start the next one")
         a = real_actions(action)
+        want = self.action_space.shape
+        if a.shape != want:
+            kind = "a discrete action (an integer 0..4)" \
+                if self.engine.options.action == "discrete" else "a continuous action"
+            raise ValueError(f"expected {kind} of shape {want}, got shape {a.shape}")
         obs, reward, terminated, truncated = self.engine.step(a.reshape((1,) + a.shape))
         if self.engine.failed[0]:
             raise SimulationError(self.engine.failure(0) + "; reset() starts a new one")
         if self._renderer is not None:
             self._renderer.record()
+        self._ended = bool(terminated[0] or truncated[0])
         return (self._observation(obs), float(reward[0]), bool(terminated[0]),
                 bool(truncated[0]), self.engine.info(0))
 
@@ -109,9 +120,8 @@ class ShipEnv(gym.Env):
         return self._renderer.frame()
 
     def close(self) -> None:
-        if self.pixels is not None:
+        if self.pixels is not None:  # kept: observing after close() raises
             self.pixels.close()
-            self.pixels = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

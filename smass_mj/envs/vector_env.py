@@ -29,7 +29,8 @@ from smass_mj.scenarios import ScenarioSource, load_many
 class ShipVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` SMASS episodes; sub-env i runs scenario ``i % len(scenarios)``.
 
-    ``scenario`` may be one scenario (name, file or object) or a list for a mix; random
+    ``scenario`` may be one scenario (name, file or object), a list for a mix, or a mix
+    written ``"env1+env2+random"``; random
     layout generators draw a fresh layout per episode without rebuilding the model.
     ``observation="pixels"`` (or ``"default+pixels"``, ``"paper+pixels"``) observes the
     own camera (:mod:`smass_mj.envs.pixels`).
@@ -40,6 +41,8 @@ class ShipVectorEnv(gym.vector.VectorEnv):
     def __init__(self, num_envs: int = 16,
                  scenario: str | ScenarioSource | list[Any] = "env1", *,
                  seed: int | None = None, **options: Any) -> None:
+        if isinstance(scenario, str) and "+" in scenario:
+            scenario = load_many(scenario)
         options, pixels = split_options(options)
         self.engine = Engine(scenario, num_envs, options=engine_options(**options), seed=seed)
         self.num_envs = num_envs
@@ -131,6 +134,4 @@ def make_vec(scenario: str | ScenarioSource | list[Any], num_envs: int,
 
     ``scenario`` may also be a mix written ``"env1+env2+random"``.
     """
-    if isinstance(scenario, str) and "+" in scenario:
-        scenario = load_many(scenario)
     return ShipVectorEnv(num_envs, scenario, seed=seed, **options)

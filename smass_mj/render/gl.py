@@ -189,11 +189,20 @@ class OffscreenRenderer:
 
     def close(self) -> None:
         """Free the GL resources; further renders raise."""
-        if self._con is not None:
+        if getattr(self, "_con", None) is not None:
             self._ctx.make_current()
             self._con.free()
             self._con = None
             self._ctx.free()
+
+    def __del__(self) -> None:
+        # A render context left to MuJoCo's own destructor is freed in whichever GL
+        # context is current, and deletes that context's buffers: another live renderer's
+        # images would go black. Closing makes this renderer's own context current first.
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001, S110 - at interpreter exit GL may be gone
+            pass
 
     def __enter__(self) -> Self:
         return self

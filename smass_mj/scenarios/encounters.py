@@ -184,6 +184,7 @@ class RandomEncounters(LayoutGenerator):
         lim.check_tries(src, g + "max_tries", self.max_tries)
         lim.check_time_limit(src, self.time_limit)
         lim.check_params(self.ship, self.sensor, self.reward, src)
+        self.environment.check_limits(src, self.ship)
 
     @property
     def obstacle_slots(self) -> tuple[int, int]:

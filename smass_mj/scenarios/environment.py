@@ -26,7 +26,9 @@ from typing import Any
 import numpy as np
 
 from smass_mj.errors import ScenarioError
+from smass_mj.params import ShipParams
 from smass_mj.paths import SCENARIOS_DIR
+from smass_mj.scenarios import limits as lim
 from smass_mj.scenarios.reader import Reader
 from smass_mj.sea.params import (
     GUST_MODELS,
@@ -81,6 +83,15 @@ class EnvironmentRanges:
             drawn.setdefault(table, {})[name] = float(rng.uniform(lo, hi))
         return replace(self.base, **{t: replace(getattr(self.base, t), **values)
                                      for t, values in drawn.items()})
+
+    def check_limits(self, source: str, ship: ShipParams) -> None:
+        """Refuse a current that, at the top of its ranges, carries the ship past the
+        bound on its speed over ground (:func:`smass_mj.scenarios.limits.check_ground_speed`)."""
+        top: dict[str, dict[str, float]] = {}
+        for table, name, _, hi in self.ranges:
+            top.setdefault(table, {})[name] = hi
+        current = replace(self.base.current, **top.get("current", {}))
+        lim.check_ground_speed(source, "environment.current", current.peak_speed, ship)
 
 
 class _Table:
@@ -216,28 +227,36 @@ def _wind(t: _Table) -> WindParams:
                   "gust_time_constant", "gust_components", "reference_height",
                   "air_density"})
     d = WindParams()
+    coefficients = r.string("coefficients", d.coefficients, WIND_COEFFICIENTS)
+    unused = ("vessel",) if coefficients == "fossen" else ("c_x", "c_y", "c_n")
+    for key in unused:  # read by the other coefficient set only: a silent no-op otherwise
+        if r.has(key):
+            r.fail(key, f"not used with coefficients = {coefficients!r}")
     vessels = blendermann_vessels()
     vessel = r.string("vessel", d.vessel, tuple(vessels))
     row = vessels[vessel]
     return WindParams(
-        speed=t.number("speed", 0.0, nonnegative=True),
+        speed=t.number("speed", 0.0, nonnegative=True, at_most=lim.MAX_WIND_SPEED),
         direction=t.number("direction_deg", 0.0, "direction", degrees=True),
-        coefficients=r.string("coefficients", d.coefficients, WIND_COEFFICIENTS),
-        c_x=t.number("c_x", d.c_x, nonnegative=True),
-        c_y=t.number("c_y", d.c_y, nonnegative=True),
-        c_n=t.number("c_n", d.c_n, nonnegative=True),
+        coefficients=coefficients,
+        c_x=t.number("c_x", d.c_x, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
+        c_y=t.number("c_y", d.c_y, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
+        c_n=t.number("c_n", d.c_n, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
         vessel=vessel, cd_t=row["cd_t"], cd_l_bow=row["cd_l_bow"],
         cd_l_stern=row["cd_l_stern"], cross_delta=row["delta"],
         still_air=t.boolean("still_air", d.still_air),
         gusts=r.string("gusts", d.gusts, GUST_MODELS),
-        gust_std=t.number("gust_std", d.gust_std, nonnegative=True),
+        gust_std=t.number("gust_std", d.gust_std, nonnegative=True,
+                          at_most=lim.MAX_WIND_SPEED),
         gust_direction_std=t.number("gust_direction_std_deg", 0.0, "gust_direction_std",
                                     nonnegative=True, degrees=True),
         gust_time_constant=t.number("gust_time_constant", d.gust_time_constant,
                                     positive=True),
-        gust_components=r.integer("gust_components", d.gust_components, minimum=1),
+        gust_components=r.integer("gust_components", d.gust_components, minimum=1,
+                                  maximum=lim.MAX_COMPONENTS),
         reference_height=t.number("reference_height", d.reference_height, positive=True),
-        air_density=t.number("air_density", d.air_density, positive=True),
+        air_density=t.number("air_density", d.air_density, positive=True,
+                             at_most=lim.MAX_AIR_DENSITY),
     )
 
 
@@ -247,18 +266,24 @@ def _waves(t: _Table) -> WaveParams:
                   "components", "band", "first_order", "drift", "water_density"})
     d = WaveParams()
     band = r.pair_range("band") if r.has("band") else d.band
-    if band[0] <= 0 or band[0] >= band[1]:
-        r.fail("band", f"expected 0 < lo < hi, got [{band[0]:g}, {band[1]:g}]")
+    lo, hi = lim.WAVE_BAND
+    if not lo <= band[0] < band[1] <= hi:
+        r.fail("band", f"expected {lo:g} <= lo < hi <= {hi:g} rad/s, got "
+               f"[{band[0]:g}, {band[1]:g}]")
     return WaveParams(
-        significant_height=t.number("significant_height", 0.0, nonnegative=True),
-        peak_period=t.number("peak_period", d.peak_period, positive=True),
+        significant_height=t.number("significant_height", 0.0, nonnegative=True,
+                                    at_most=lim.MAX_WAVE_HEIGHT),
+        peak_period=t.number("peak_period", d.peak_period, positive=True,
+                             at_least=lim.WAVE_PERIOD[0], at_most=lim.WAVE_PERIOD[1]),
         gamma=t.number("gamma", d.gamma, at_least=1.0, at_most=7.0),
         direction=t.number("direction_deg", 0.0, "direction", degrees=True),
         spreading=t.number("spreading", 0.0, nonnegative=True),
-        components=r.integer("components", d.components, minimum=1), band=band,
+        components=r.integer("components", d.components, minimum=1,
+                             maximum=lim.MAX_COMPONENTS), band=band,
         first_order=t.boolean("first_order", d.first_order),
         drift=t.boolean("drift", d.drift),
-        water_density=t.number("water_density", d.water_density, positive=True),
+        water_density=t.number("water_density", d.water_density, positive=True,
+                               at_most=lim.MAX_WATER_DENSITY),
     )
 
 
@@ -272,9 +297,10 @@ def _sensors(t: _Table) -> SensorNoiseParams:
             "target_speed_noise": "target_speed_noise",
             "target_update_period": "target_update_period"}
     t.r.check_keys(set(keys) | {"target_extrapolate"})
+    most = {"dropout": 1.0, "false_return": 1.0, "scan_delay": lim.MAX_DELAY,
+            "scan_period": lim.MAX_TIME_LIMIT, "target_update_period": lim.MAX_TIME_LIMIT}
     values = {name: t.number(key, 0.0, name, nonnegative=True, degrees=key.endswith(
-        ("_deg", "_deg_s")), at_most=1.0 if name in ("dropout", "false_return") else None)
-        for key, name in keys.items()}
+        ("_deg", "_deg_s")), at_most=most.get(name)) for key, name in keys.items()}
     top = {name: hi for table, name, _, hi in t.ranges if table == "sensors"}
     worst = top.get("dropout", values["dropout"]) + top.get("false_return",
                                                             values["false_return"])
@@ -286,7 +312,8 @@ def _sensors(t: _Table) -> SensorNoiseParams:
 
 def _actuators(t: _Table) -> ActuatorParams:
     t.r.check_keys({"rudder_delay"})
-    return ActuatorParams(rudder_delay=t.number("rudder_delay", 0.0, nonnegative=True))
+    return ActuatorParams(rudder_delay=t.number("rudder_delay", 0.0, nonnegative=True,
+                                                at_most=lim.MAX_DELAY))
 
 
 def _hull(t: _Table) -> HullParams:
@@ -294,8 +321,15 @@ def _hull(t: _Table) -> HullParams:
     positive = ("length", "speed", "beam", "draught", "displacement", "frontal_area",
                 "lateral_area")
     t.r.check_keys(set(positive) | {"lateral_centroid"})
-    values = {k: t.number(k, getattr(d, k), positive=True) for k in positive}
-    return HullParams(**values, lateral_centroid=t.number("lateral_centroid", 0.0))
+    bounds = {"length": lim.HULL_LENGTH_M, "speed": lim.HULL_SPEED_MS,
+              "beam": lim.HULL_SIZE_M, "draught": lim.HULL_SIZE_M,
+              "displacement": lim.HULL_DISPLACEMENT_T, "frontal_area": lim.HULL_AREA_M2,
+              "lateral_area": lim.HULL_AREA_M2}
+    values = {k: t.number(k, getattr(d, k), positive=True, at_least=bounds[k][0],
+                          at_most=bounds[k][1]) for k in positive}
+    half = values["length"] / 2
+    return HullParams(**values, lateral_centroid=t.number(
+        "lateral_centroid", 0.0, at_least=-half, at_most=half))
 
 
 _PARSERS = {"current": _current, "wind": _wind, "waves": _waves, "sensors": _sensors,

@@ -203,6 +203,7 @@ class RandomLayout(LayoutGenerator):
         lim.check_tries(src, g + "max_tries", self.max_tries)
         lim.check_time_limit(src, self.time_limit)
         lim.check_params(self.ship, self.sensor, self.reward, src)
+        self.environment.check_limits(src, self.ship)
 
     def sample(self, rng: np.random.Generator | np.random.SeedSequence | int | None = None
                ) -> Scenario:

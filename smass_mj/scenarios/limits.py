@@ -35,6 +35,15 @@ Why the numerical ones are where they are:
   target ship's hull (a capsule of radius beam / 2 on an axis :data:`HULL_AXIS_Z` above
   the water) only within beam / 2 of that axis, and obstacles only below their top
   (:data:`OBSTACLE_TOP`).
+* The sea (``[environment]``): the own ship's speed plus the current's peak speed at most
+  half a hull length per physics step, as the ship's own speed (a current of 10 u/s
+  carried a hull through a 0.1 u wall between two steps). Wind to 100 m/s and a
+  significant wave height to 20 m: beyond hurricane force (32.7 m/s, Beaufort 12) and the
+  largest significant height a buoy has measured (19 m, WMO 2016), and they keep the
+  forces finite. Delays (rudder, scan) at most 60 s: each is a buffer of delay / 0.2 s
+  decisions per env. Wave and gust components at most 1000: each is a sinusoid summed
+  for every env in every step. Full-scale hull sizes within what floats (1 m to 10 km,
+  0.01 to 100 m/s): they set the scale the loads are divided by.
 * Reward weights at most 1e6 in size and the paper's ``epsilon`` at most 2: the yaw term
   is ``2 ** ((epsilon * yaw) ** 2)`` with yaw up to pi, 7e11 at epsilon = 2 and past
   1e297 at 10, so returns stay finite in float32 (3.4e38).
@@ -74,6 +83,23 @@ TIME_CONSTANT_STEPS = 10  # a time constant is at least one physics step over th
 MAX_TURN_PER_STEP = 0.5  # rad of steady turn at full rudder per physics step
 MAX_ADVANCE_PER_STEP = 0.5  # hull lengths per physics step
 
+# the sea (full-scale SI units, as the [environment] tables give them)
+MAX_WIND_SPEED = 100.0  # m/s
+MAX_WAVE_HEIGHT = 20.0  # m, significant
+WAVE_PERIOD = (0.5, 60.0)  # s, the peak period
+WAVE_BAND = (0.01, 100.0)  # rad/s, the spectrum's frequency band
+MAX_COMPONENTS = 1000  # wave and gust sinusoids
+MAX_DELAY = 60.0  # s, rudder and scan delays
+MAX_COEFFICIENT = 10.0  # Fossen's wind coefficients c_x, c_y, c_n
+MAX_AIR_DENSITY = 10.0  # kg/m^3 (1.225 at sea level)
+MAX_WATER_DENSITY = 2000.0  # kg/m^3 (1025 for sea water)
+HULL_LENGTH_M = (1.0, 1e4)
+HULL_SPEED_MS = (0.01, 100.0)
+HULL_SIZE_M = (0.01, 1e3)  # beam, draught
+HULL_DISPLACEMENT_T = (1e-3, 1e7)
+HULL_AREA_M2 = (1e-2, 1e7)
+MAX_HEADING_DEG = 360.0  # |a start heading|: one turn either way
+
 
 def fail(source: str, field: str, reason: str) -> NoReturn:
     raise ScenarioError(f"{source}: {field}: {reason}")
@@ -86,7 +112,7 @@ def within(source: str, field: str, value: float, low: float, high: float, unit:
     as the bound's decimal (0.05 for 0.5 * 0.01 / 0.1) is accepted."""
     if not low - 1e-9 * abs(low) <= value <= high + 1e-9 * abs(high):
         u = f" {unit}" if unit else ""
-        fail(source, field, f"must be between {low:g} and {high:g}{u} ({why}), got {value:g}")
+        fail(source, field, f"must be between {low:g} and {high:g}{u} ({why}), got {value:.12g}")
 
 
 def count(source: str, field: str, n: int, most: int, what: str) -> None:
@@ -134,6 +160,18 @@ def check_speed(source: str, field: str, speed: float, ship: ShipParams,
     within(source, field, speed, low, MAX_ADVANCE_PER_STEP * ship.length / timestep, "u/s",
            f"{slowest}at most half a hull length per {timestep:g} s physics step, so "
            "contacts are not skipped")
+
+
+def check_ground_speed(source: str, field: str, current_peak: float, ship: ShipParams,
+                       timestep: float = PHYSICS_STEP) -> None:
+    """Refuse a current whose peak speed (u/s) with the ship's own carries the hull more
+    than half a hull length per physics step."""
+    bound = MAX_ADVANCE_PER_STEP * ship.length / timestep
+    top = max(bound - ship.speed, 0.0)
+    if current_peak > 0.0 and ship.speed + current_peak > bound * (1 + 1e-9):
+        fail(source, field, f"the current's peak speed must be at most {top:g} u/s (with the "
+             f"ship's {ship.speed:g} u/s at most half a hull length per {timestep:g} s "
+             f"physics step, so contacts are not skipped), got {current_peak:g}")
 
 
 def check_sensor(sensor: SensorParams, ship: ShipParams, source: str) -> None:
@@ -202,5 +240,6 @@ def check_tries(source: str, field: str, tries: int) -> None:
 
 __all__ = ["MAX_ARENA_SIDE", "MAX_OBSTACLES", "MAX_TARGETS", "MAX_TARGET_SHIPS",
            "MAX_TIME_LIMIT", "PHYSICS_STEP", "check_arena_size", "check_coordinate",
-           "check_length", "check_params", "check_reward", "check_sensor", "check_ship",
-           "check_speed", "check_time_limit", "check_tries", "count", "fail", "within"]
+           "check_ground_speed", "check_length", "check_params", "check_reward",
+           "check_sensor", "check_ship", "check_speed", "check_time_limit", "check_tries",
+           "count", "fail", "within"]

@@ -57,7 +57,8 @@ class Reader:
             self.fail(key, f"must not be negative, got {v:g}")
         return v
 
-    def integer(self, key: str, default: int, *, minimum: int = 0) -> int:
+    def integer(self, key: str, default: int, *, minimum: int = 0,
+                maximum: int | None = None) -> int:
         if key not in self.table:
             return default
         v = self.table[key]
@@ -65,6 +66,8 @@ class Reader:
             self.fail(key, f"expected an integer, got {type(v).__name__}")
         if v < minimum:
             self.fail(key, f"must be >= {minimum}, got {v}")
+        if maximum is not None and v > maximum:
+            self.fail(key, f"must be at most {maximum}, got {v}")
         return int(v)
 
     def string(self, key: str, default: str | None = None,

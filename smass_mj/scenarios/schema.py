@@ -152,7 +152,22 @@ class Scenario:
                       "waypoints")
             for p in ts.waypoints:
                 lim.check_coordinate(src, f"{where}.waypoints", *p)
+            lim.within(src, f"{where}.heading_deg", math.degrees(ts.heading),
+                       -lim.MAX_HEADING_DEG, lim.MAX_HEADING_DEG, "deg", "one turn either way")
+            lim.within(src, f"{where}.rudder_deg", math.degrees(ts.rudder),
+                       -math.degrees(self.ship.rudder_limit),
+                       math.degrees(self.ship.rudder_limit), "deg", "the rudder limit")
+            apart = math.hypot(ts.x - self.start_x, ts.y - self.start_y)
+            if apart < self.ship.length:
+                lim.fail(src, f"{where}.position", f"{apart:g} u from the own ship's start, "
+                         f"less than a hull length ({self.ship.length:g} u): the hulls "
+                         "would touch from the start")
+        if self.start_heading is not None:
+            lim.within(src, "start.heading_deg", math.degrees(self.start_heading),
+                       -lim.MAX_HEADING_DEG, lim.MAX_HEADING_DEG, "deg", "one turn either way")
         lim.check_params(self.ship, self.sensor, self.reward, src)
+        lim.check_ground_speed(src, "environment.current", self.environment.current.peak_speed,
+                               self.ship)
 
     def sample(self, rng: Any = None) -> Scenario:  # noqa: ARG002 - same API as generators
         """A fixed scenario samples itself (generators draw a new layout)."""
@@ -253,6 +268,9 @@ def parse_target_ship(r: Reader, i: int, own: ShipParams) -> TargetShip:
                              .point("p"))
     if behaviour == "waypoints" and not waypoints:
         r.fail("waypoints", "behaviour 'waypoints' needs waypoints")
+    for key, reader in (("waypoints", "waypoints"), ("rudder_deg", "rudder")):
+        if r.has(key) and behaviour != reader:  # read by that behaviour only
+            r.fail(key, f"used only with behaviour '{reader}', not '{behaviour}'")
     speed = r.number("speed", own.speed, nonnegative=True)
     return TargetShip(
         name=r.string("name", f"TS{i + 1:02d}"), x=x, y=y,

@@ -106,6 +106,19 @@ class CurrentParams:
             return any(x != 0.0 for row in self.u + self.v for x in row)
         return self.speed != 0.0
 
+    @property
+    def peak_speed(self) -> float:
+        """The field's largest speed anywhere at any time (u/s): the gain times the speed
+        (a channel's on its centre line, a vortex's at its radius) or the grid's largest
+        |(u, v)|; the tidal factor is at most 1 in size."""
+        if self.kind == "none":
+            return 0.0
+        if self.kind == "grid":
+            return self.gain * max(math.hypot(a, b) for ru, rv in zip(self.u, self.v,
+                                                                      strict=True)
+                                   for a, b in zip(ru, rv, strict=True))
+        return self.gain * self.speed
+
 
 @dataclass(frozen=True)
 class WindParams:
@@ -292,5 +305,6 @@ class Environment:
 
 
 def steps_of(duration: float, tick: float) -> int:
-    """A duration (s) in whole ticks of ``tick`` seconds, rounded to the nearest."""
-    return int(math.floor(duration / tick + 0.5)) if duration > 0 else 0
+    """A duration (s) in whole ticks of ``tick`` seconds, rounded to the nearest (a half
+    up: the 1e-9 absorbs the binary rounding that puts 0.3 / 0.2 just below 1.5)."""
+    return int(math.floor(duration / tick + 0.5 + 1e-9)) if duration > 0 else 0

@@ -67,6 +67,9 @@ def rudder_commands(actions: Any, params: StepParams, n: int) -> np.ndarray:
         return angles
     if a.shape != (n, 1) and not (n == 1 and a.shape in ((1,), ())):
         raise ValueError(f"expected continuous actions of shape ({n}, 1), got {a.shape}")
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"continuous actions must be numbers in [-1, 1], got {a.dtype} "
+                         f"{a.tolist()!r}"[:200])
     a = a.reshape(n).astype(np.float64)
     if not np.all(np.isfinite(a)):
         raise ValueError(f"continuous actions must be finite, got {a.tolist()}")

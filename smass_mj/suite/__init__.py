@@ -13,10 +13,13 @@ scenario tag (``paper``, ``train``, ``verification``, ``imazu``, ...). docs/dm_c
 
 from __future__ import annotations
 
+import collections
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from dm_control.rl import control
+from dm_env import specs
 
 from smass_mj.paths import SCENARIOS_DIR
 from smass_mj.scenarios import ScenarioSource, builtin_names, read_table
@@ -26,6 +29,24 @@ from smass_mj.suite.tasks import Colregs, Navigate, ShipTask
 TASKS: dict[str, type[ShipTask]] = {"navigate": Navigate, "colregs": Colregs}
 # control.Environment keywords that would split one decision into several physics steps
 _STEPPING_KEYS = ("n_sub_steps", "control_timestep")
+
+
+class FlatEnvironment(control.Environment):
+    """``control.Environment`` with ``flat_observation=True`` whose spec is flat too.
+
+    dm_control flattens the observations (one float32 array ``observations``, the
+    task's arrays in order) but returns a task's own ``observation_spec`` unflattened;
+    this spec is the flat one: one ``BoundedArray`` with the task's bounds in the same
+    order.
+    """
+
+    def observation_spec(self) -> collections.OrderedDict[str, specs.BoundedArray]:
+        parts = list(super().observation_spec().values())
+        low = np.concatenate([np.broadcast_to(p.minimum, p.shape).ravel() for p in parts])
+        high = np.concatenate([np.broadcast_to(p.maximum, p.shape).ravel() for p in parts])
+        return collections.OrderedDict(observations=specs.BoundedArray(
+            low.shape, np.float32, low.astype(np.float32), high.astype(np.float32),
+            name=control.FLAT_OBSERVATION_KEY))
 
 
 def _builtin_tags() -> dict[str, tuple[str, ...]]:
@@ -73,8 +94,9 @@ def load(scenario: str | Path | ScenarioSource, task: str = "navigate",
     physics = Physics.from_scenario(str(scenario) if isinstance(scenario, Path) else scenario,
                                     options=task_obj.engine_options,
                                     seed=task_obj.draw_seed())
-    return control.Environment(physics, task_obj, n_sub_steps=1, **env_kwargs)
+    kind = FlatEnvironment if env_kwargs.get("flat_observation") else control.Environment
+    return kind(physics, task_obj, n_sub_steps=1, **env_kwargs)
 
 
-__all__ = ["ALL_TASKS", "TASKS", "Colregs", "Navigate", "Physics", "ShipTask", "load",
+__all__ = ["ALL_TASKS", "TASKS", "Colregs", "FlatEnvironment", "Navigate", "Physics", "ShipTask", "load",
            "tagged"]
