@@ -54,8 +54,9 @@ class EngineOptions:
             raise ValueError(f"layout_seed must be >= 0, got {self.layout_seed}")
         if self.rudder_rate is not None and not (self.rudder_rate > 0):
             raise ValueError(f"rudder_rate must be positive (deg/s), got {self.rudder_rate}")
-        if self.n_substeps < 1 or not (self.timestep > 0):
-            raise ValueError("n_substeps must be >= 1 and timestep > 0")
+        if self.n_substeps < 1 or not (0 < self.timestep < float("inf")):
+            raise ValueError(f"n_substeps must be >= 1 and timestep a finite number > 0 (s), "
+                             f"got {self.n_substeps!r} and {self.timestep!r}")
         if self.target_ship_obs < 0:
             raise ValueError("target_ship_obs must be >= 0")
         for key in ("shield", "velocity_obs", "course_obs"):

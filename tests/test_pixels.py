@@ -98,7 +98,9 @@ def test_tiled_batches_are_the_single_renders() -> None:
 
 
 @pytest.mark.parametrize(("options", "message"), [
-    ({"observation": "pixels", "pixel_size": 4}, "camera width must be an integer in 8..512"),
+    ({"observation": "pixels", "pixel_size": 4}, "pixel_size must be an integer in 8..512"),
+    ({"observation": "pixels", "pixel_size": 32.0}, "pixel_size must be an integer in 8..512"),
+    ({"observation": "pixels", "pixel_camera": 3}, "pixel_camera must be a camera name"),
     ({"observation": "pixels", "pixel_camera": "mast"}, "unknown camera 'mast' (cameras: "),
     ({"pixel_size": 32}, "pixel_size and pixel_camera need observation='pixels'"),
     ({"observation": "sonar"}, "observation must be one of default, paper"),

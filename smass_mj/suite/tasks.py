@@ -30,6 +30,7 @@ with discount 0; one cut by the scenario's time limit ends with discount 1.
 from __future__ import annotations
 
 import collections
+import numbers
 from typing import Any
 
 import numpy as np
@@ -60,6 +61,12 @@ class ShipTask(control.Task):
     def __init__(self, random: int | np.random.RandomState | None = None,
                  **options: Any) -> None:
         if not isinstance(random, np.random.RandomState):
+            if random is not None and (not isinstance(random, numbers.Integral)
+                                       or isinstance(random, bool)
+                                       or not 0 <= random < 2**32):
+                raise ValueError(f"random must be an integer seed in 0..2**32-1, a "
+                                 f"numpy.random.RandomState or None, got "
+                                 f"{type(random).__name__} {random!r}"[:200])
             random = np.random.RandomState(random)
         self._random = random
         self.engine_options = engine_options(**options)
@@ -134,7 +141,8 @@ class Colregs(ShipTask):
     def __init__(self, random: int | np.random.RandomState | None = None,
                  **options: Any) -> None:
         options.setdefault("target_ship_obs", COLREGS_TARGET_SHIPS)
-        if options["target_ship_obs"] < 1:
+        k = options["target_ship_obs"]
+        if not isinstance(k, numbers.Integral) or isinstance(k, bool) or k < 1:
             raise ValueError("the colregs task observes target ships: target_ship_obs "
-                             f"must be >= 1, got {options['target_ship_obs']}")
+                             f"must be an integer >= 1, got {k!r}")
         super().__init__(random, **options)
