@@ -124,7 +124,7 @@ def test_wind_vessel_table_holds_blendermanns_destroyer_default() -> None:
     ('[environment.current]\ntype = "grid"\nu = [[0.1, 0.2], [0.1, 0.2]]',
      "x.toml: environment.current.v: missing"),
     ('[environment.current]\ntype = "grid"\nu = [[0.1, nan], [0.1, 0.2]]\nv = [[0, 0], [0, 0]]',
-     "x.toml: environment.current.u[0].1: must be finite"),
+     "x.toml: environment.current.u[0][1]: must be finite"),
     ('[environment.current]\ntype = "vortex"\ndirection_deg = 10.0',
      "x.toml: environment.current.direction_deg: unknown key"),
     ('[environment.current]\ntype = "eddy"',

@@ -158,8 +158,9 @@ class _Table:
             if len(row) != len(value[0]):
                 r.fail(f"{key}[{j}]", f"expected {len(value[0])} numbers like row 0, "
                        f"got {len(row)}")
-            sub = Reader(r.source, {str(i): x for i, x in enumerate(row)}, r.path(f"{key}[{j}]"))
-            out.append(tuple(sub.number(str(i)) for i in range(len(row))))
+            sub = Reader(r.source, {f"[{i}]": x for i, x in enumerate(row)},
+                         r.path(f"{key}[{j}]"))
+            out.append(tuple(sub.number(f"[{i}]") for i in range(len(row))))
         return tuple(out)
 
 

@@ -25,7 +25,10 @@ class Reader:
             self.fail("", f"expected a table, got {type(table).__name__}")
 
     def path(self, key: str) -> str:
-        """The dotted name of ``key`` in this table (the table's own name for "")."""
+        """The dotted name of ``key`` in this table (the table's own name for ""); an
+        index key ``[i]`` follows the name without a dot (``arena.x[0]``)."""
+        if key.startswith("[") and self.where:
+            return self.where + key
         return f"{self.where}.{key}" if self.where and key else (self.where or key)
 
     def fail(self, key: str, reason: str) -> None:
@@ -91,8 +94,8 @@ class Reader:
         v = self.table[key]
         if not isinstance(v, list | tuple) or len(v) != 2:
             self.fail(key, "expected [x, y]")
-        sub = Reader(self.source, {"x": v[0], "y": v[1]}, self.path(key))
-        return sub.number("x"), sub.number("y")
+        sub = Reader(self.source, {"[0]": v[0], "[1]": v[1]}, self.path(key))
+        return sub.number("[0]"), sub.number("[1]")
 
     def pair_range(self, key: str) -> tuple[float, float]:
         lo, hi = self.point(key)

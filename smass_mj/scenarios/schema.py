@@ -264,8 +264,8 @@ def parse_target_ship(r: Reader, i: int, own: ShipParams) -> TargetShip:
         if not isinstance(wps, list) or not wps:
             r.fail("waypoints", "expected a non-empty array of [x, y]")
         for j, wp in enumerate(wps):
-            waypoints.append(Reader(r.source, {"p": wp}, f"{r.path('waypoints')}[{j}]")
-                             .point("p"))
+            waypoints.append(Reader(r.source, {f"[{j}]": wp}, r.path("waypoints"))
+                             .point(f"[{j}]"))
     if behaviour == "waypoints" and not waypoints:
         r.fail("waypoints", "behaviour 'waypoints' needs waypoints")
     for key, reader in (("waypoints", "waypoints"), ("rudder_deg", "rudder")):
