@@ -694,3 +694,82 @@ def test_ppo_gae_samples_from_its_categorical_policy() -> None:
     assert probs.max() > 0.4 and probs.min() < 0.1
     freq = torch.bincount(torch.from_numpy(actions), minlength=5).double() / len(actions)
     assert torch.allclose(freq, probs.double(), atol=0.015)
+
+
+# --- what a resume keeps and what it takes from the configuration ----------------------------
+
+
+def test_a_resume_trains_with_the_overridden_learning_rate(tmp_path: Path) -> None:
+    run = train(tmp_path, "ppo-gae", 256, FAST_PPO)
+    assert ckpt.load_checkpoint(run / "checkpoint.pt")["trainer"]["optim"]["param_groups"][0][
+        "lr"] == pytest.approx(3e-4)
+    resume(run, make_toy_vec, steps=512, overrides=["learning_rate=1e-5"], quiet=True)
+    saved = ckpt.load_checkpoint(run / "checkpoint.pt")
+    assert saved["trainer"]["optim"]["param_groups"][0]["lr"] == pytest.approx(1e-5)
+    assert saved["trainer"]["global_step"] == 512
+
+
+def test_a_resume_refused_for_the_networks_shape_leaves_the_run_resumable(tmp_path: Path) -> None:
+    run = train(tmp_path, "ppo-gae", 256, FAST_PPO)
+    before = (run / "config.toml").read_bytes()
+    with pytest.raises(PolicyError, match="hidden_size") as exc:
+        resume(run, make_toy_vec, steps=512, overrides=["algo.hidden_size=64"], quiet=True)
+    one_line(exc)
+    assert (run / "config.toml").read_bytes() == before  # not rewritten with the override
+    resume(run, make_toy_vec, steps=512, quiet=True)
+    assert steps_of(run)[-1] == 512
+
+
+@pytest.mark.parametrize(("edit", "override", "message"), [
+    # the same 7 numbers, another meaning: the checkpoint's observation is not the env's
+    (lambda s: s["env_kwargs"].update(velocity_obs=True), [], "env.velocity_obs = True"),
+    (lambda s: None, ["normalize_obs=false"], "algo.normalize_obs = true"),
+])
+def test_a_resume_keeps_what_the_checkpoint_observes(tmp_path: Path, edit, override,
+                                                     message: str) -> None:
+    run = train(tmp_path, "ppo-gae", 256, FAST_PPO)
+    saved = ckpt.load_checkpoint(run / "checkpoint.pt")
+    edit(saved)
+    ckpt.save_checkpoint(run / "checkpoint.pt", saved)
+    with pytest.raises(PolicyError, match=message.replace(".", r"\.")) as exc:
+        resume(run, make_toy_vec, steps=512, overrides=override, quiet=True)
+    one_line(exc)
+
+
+def test_one_transition_minibatches_with_advantage_normalisation_are_refused(
+        tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="needs at least 2 transitions"):
+        train(tmp_path, "ppo-gae", 256, ["num_envs=1", "num_steps=32", "num_minibatches=32"])
+
+
+def test_ddpg_learns_again_only_once_a_resumed_buffer_holds_learning_starts() -> None:
+    from smass_mj.algos import ddpg
+
+    cfg = ddpg.Config(num_envs=4, num_steps=16, learning_starts=256, batch_size=32,
+                      gradient_steps=2)
+    trainer = ddpg.Trainer(cfg, ToyVecEnv(4, seed=0, action="continuous"), RolloutStats(10))
+    trainer.reset_envs(0)
+    trainer.global_step = 10_000  # as restored from a checkpoint; the buffer starts empty
+    fills = []
+    while trainer.buffer.size < 320:
+        trainer.iterate()
+        fills.append((trainer.buffer.size, trainer.critic_steps))
+    assert all(steps == 0 for size, steps in fills if size < 256)
+    assert fills[-1][1] > 0
+
+
+def test_a_policy_whose_actor_scale_is_not_its_action_space_is_refused(tmp_path: Path) -> None:
+    from safetensors import safe_open
+
+    run = train(tmp_path, "ddpg", 256, ["learning_starts=128", "batch_size=32",
+                                        "gradient_steps=2"])
+    out = export_policy(run / "checkpoint.pt", tmp_path / "p.safetensors")
+    with safe_open(str(out), "pt") as f:
+        meta = json.loads(f.metadata()["smass_mj"])
+        tensors = {k: f.get_tensor(k) for k in f.keys()}  # noqa: SIM118 - safe_open API
+    meta["arch"]["action_low"], meta["arch"]["action_high"] = [-50.0], [50.0]
+    bad = tmp_path / "scaled.safetensors"
+    save_file(tensors, str(bad), metadata={"smass_mj": json.dumps(meta)})
+    with pytest.raises(PolicyError, match="arch.action_low") as exc:
+        load_policy(bad)
+    one_line(exc)

@@ -27,6 +27,7 @@ from smass_mj.algos.common import (
     discounted_returns,
     explained_variance,
     final_observations,
+    load_optimizer,
     mlp,
 )
 from smass_mj.errors import ConfigError
@@ -186,8 +187,8 @@ class Trainer:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.agent.load_state_dict(state["agent"])
-        self.actor_optim.load_state_dict(state["actor_optim"])
-        self.critic_optim.load_state_dict(state["critic_optim"])
+        load_optimizer(self.actor_optim, state["actor_optim"])
+        load_optimizer(self.critic_optim, state["critic_optim"])
         self.obs_norm.load_state_dict(state["obs_norm"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])

@@ -204,6 +204,17 @@ def explained_variance(values: torch.Tensor, returns: torch.Tensor) -> float:
     return 1.0 - (returns - values).var().item() / var_returns
 
 
+def load_optimizer(optim: torch.optim.Optimizer, state: dict[str, Any]) -> None:
+    """Load a checkpoint's optimiser ``state`` (moments, step counts) into ``optim``,
+    keeping the hyperparameters ``optim`` was built with (learning rate, ...): a resumed
+    run takes its configuration's, ``--set`` overrides included, rather than the saved
+    ones (which equal them unless overridden)."""
+    settings = [{k: v for k, v in g.items() if k != "params"} for g in optim.param_groups]
+    optim.load_state_dict(state)
+    for group, kept in zip(optim.param_groups, settings, strict=True):
+        group.update(kept)
+
+
 def final_observations(infos: dict[str, Any], obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(final_obs, mask)`` from a SAME_STEP vector-env info dict.
 

@@ -29,7 +29,13 @@ import numpy as np
 import torch
 from torch import nn
 
-from smass_mj.algos.common import ObsNormalizer, RolloutStats, final_observations, mlp
+from smass_mj.algos.common import (
+    ObsNormalizer,
+    RolloutStats,
+    final_observations,
+    load_optimizer,
+    mlp,
+)
 from smass_mj.errors import ConfigError
 
 NAME = "ddpg"
@@ -193,7 +199,10 @@ class Trainer:
 
         # --- learn ------------------------------------------------------------------------
         actor_losses, critic_losses, q_values = [], [], []
-        if self.global_step >= cfg.learning_starts and self.buffer.size >= cfg.batch_size:
+        # the buffer's fill, not the step count, gates learning: a resumed run (whose buffer
+        # is not checkpointed) refills learning_starts transitions first, as a fresh one
+        if self.buffer.size >= max(cfg.batch_size, min(cfg.learning_starts,
+                                                       self.buffer.capacity)):
             for _ in range(cfg.gradient_steps):
                 obs, next_obs, actions, rewards, terminated = self.buffer.sample(cfg.batch_size)
                 obs, next_obs = self._normalized(obs), self._normalized(next_obs)
@@ -253,8 +262,8 @@ class Trainer:
         self.critic.load_state_dict(state["critic"])
         self.actor_target.load_state_dict(state["actor_target"])
         self.critic_target.load_state_dict(state["critic_target"])
-        self.actor_optim.load_state_dict(state["actor_optim"])
-        self.critic_optim.load_state_dict(state["critic_optim"])
+        load_optimizer(self.actor_optim, state["actor_optim"])
+        load_optimizer(self.critic_optim, state["critic_optim"])
         self.obs_norm.load_state_dict(state["obs_norm"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])

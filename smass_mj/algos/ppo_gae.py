@@ -36,6 +36,7 @@ from smass_mj.algos.common import (
     RolloutStats,
     explained_variance,
     final_observations,
+    load_optimizer,
     mlp,
 )
 from smass_mj.algos.pixels import (
@@ -392,7 +393,7 @@ class Trainer:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.agent.load_state_dict(state["agent"])
-        self.optim.load_state_dict(state["optim"])
+        load_optimizer(self.optim, state["optim"])
         self.obs_norm.load_state_dict(state["obs_norm"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])

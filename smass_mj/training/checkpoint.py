@@ -35,7 +35,10 @@ import numpy as np
 import torch
 
 from smass_mj.algos.pixels import ObservationLayout
+from smass_mj.envs.pixels import DEFAULT_SIZE
 from smass_mj.errors import PolicyError
+from smass_mj.options import EngineOptions
+from smass_mj.render.camera import CAMERA
 
 FORMAT = "smass-mj-checkpoint"
 VERSION = 1
@@ -156,6 +159,38 @@ def check_fits(
         raise PolicyError(
             f"{source}: action space {data.get('action_space')}, the environment has {action_space}"
         )
+
+
+# the env options that give each observation number its meaning, with their defaults
+OBSERVATION_OPTIONS: dict[str, Any] = {
+    **{k: getattr(EngineOptions(), k) for k in ("observation", "velocity_obs", "course_obs",
+                                                "target_ship_obs")},
+    "pixel_size": DEFAULT_SIZE, "pixel_camera": CAMERA,
+}
+
+
+def check_resumed_options(data: dict[str, Any], source: Path | str,
+                          env_kwargs: dict[str, Any], algo: Any) -> None:
+    """PolicyError unless a resumed run observes what its checkpoint ``data`` was trained
+    on and normalises as it did: equal sizes let ``paper`` + ``velocity_obs`` (30
+    numbers) pass for ``default`` (30), and the normaliser's ``enabled`` is the
+    checkpoint's whatever ``algo.normalize_obs`` says."""
+    trained = data.get("env_kwargs")
+    if isinstance(trained, dict):
+        for key, default in OBSERVATION_OPTIONS.items():
+            was, now = trained.get(key, default), env_kwargs.get(key, default)
+            if was != now:
+                raise PolicyError(f"{source}: trained with env.{key} = {was!r}, the "
+                                  f"configuration has {now!r} (a resumed run keeps what it "
+                                  "observes)")
+    norm = data.get("trainer", {}).get("obs_norm") if isinstance(data.get("trainer"),
+                                                                  dict) else None
+    enabled = norm.get("enabled") if isinstance(norm, dict) else None
+    want = getattr(algo, "normalize_obs", None)
+    if enabled is not None and want is not None and bool(enabled) != bool(want):
+        raise PolicyError(f"{source}: trained with algo.normalize_obs = "
+                          f"{str(bool(enabled)).lower()}, the configuration has "
+                          f"{str(bool(want)).lower()} (a resumed run keeps its normaliser)")
 
 
 def _layout(obs_dim: int, image: tuple[int, ...] | None) -> ObservationLayout:

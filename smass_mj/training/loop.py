@@ -56,6 +56,7 @@ from smass_mj.render.camera import UnknownCameraError
 from smass_mj.training.checkpoint import (
     capture_rng_state,
     check_fits,
+    check_resumed_options,
     describe_action_space,
     load_checkpoint,
     restore_rng_state,
@@ -147,11 +148,14 @@ def run_training(
             layout = ObservationLayout.of(envs.single_observation_space)
             check_fits(checkpoint, run.checkpoint_path, config.algorithm, layout.dim,
                        describe_action_space(envs.single_action_space), image=layout.image)
+            check_resumed_options(checkpoint, run.checkpoint_path, config.env_kwargs,
+                                  config.algo)
         if resume is None:
             run = RunDir.create(Path(out) if out else _default_run_path(config),
                                 config.to_toml())
-        else:
-            run.write_config(config.to_toml())  # records a longer total_steps or overrides
+        elif checkpoint is None:
+            run.write_config(config.to_toml())
+        # a resumed run's config.toml is rewritten once its checkpoint has loaded (_train)
         return _train(config, run, envs, checkpoint, env_resets, quiet, on_update)
     finally:
         envs.close()
@@ -224,10 +228,14 @@ def _train(
             trainer.load_state_dict(checkpoint["trainer"])
             stats.load_state_dict(checkpoint["loop"]["stats"])
         except (KeyError, RuntimeError, ValueError) as e:
-            reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+            reason = " ".join(lines[:2]) or type(e).__name__  # torch's first line is a title
             raise PolicyError(
-                f"{run.checkpoint_path}: does not fit this configuration ({reason[:200]})"
+                f"{run.checkpoint_path}: does not fit this configuration ({reason[:300]}); "
+                "an override of the network's shape (algo.hidden_size, ...) cannot apply "
+                "to a resumed run"
             ) from None
+        run.write_config(config.to_toml())  # records a longer total_steps or overrides
         best = (float(checkpoint["loop"]["best_success"]), float(checkpoint["loop"]["best_return"]))
         wall_time = float(checkpoint["loop"]["wall_time"])
         restore_rng_state(checkpoint["rng"])

@@ -212,9 +212,13 @@ def check_policy(meta: Any, shapes: dict[str, tuple], source: str) -> None:
                     f"widths, got {hidden!r}")
     for k, width in enumerate(hidden):
         _int(source, f"arch.hidden[{k}]", width, 1, MAX_WIDTH)
-    if head == "tanh":
-        _numbers(source, "arch.action_low", arch.get("action_low"), n_actions)
-        _numbers(source, "arch.action_high", arch.get("action_high"), n_actions)
+    if head == "tanh":  # the actor scales to these: they must be the action space's
+        space = meta["action_space"]
+        for key in ("low", "high"):
+            got = _numbers(source, f"arch.action_{key}", arch.get(f"action_{key}"), n_actions)
+            if list(got) != [float(v) for v in space[key]]:
+                raise _fail(source, f"arch.action_{key}", f"{list(got)} differs from the "
+                            f"action space's {key} {space[key]}")
     norm = _table(source, "obs_norm", meta.get("obs_norm"))
     if not isinstance(norm.get("enabled"), bool):
         raise _fail(source, "obs_norm.enabled", f"must be true or false, got "

@@ -143,6 +143,11 @@ def check_config(config: Any, where: str) -> None:
     if minibatches is not None and rollout % minibatches:
         raise ConfigError(f"{where}: algo.num_minibatches = {minibatches} must divide the "
                           f"rollout of num_envs x num_steps = {rollout} transitions")
+    rows = rollout // (minibatches or 1)  # what one advantage normalisation sees
+    if getattr(algo, "norm_adv", False) and rows < 2:
+        raise ConfigError(f"{where}: algo.norm_adv normalises the advantages of each "
+                          f"minibatch, which needs at least 2 transitions; the rollout of "
+                          f"{rollout} in {minibatches or 1} minibatches gives {rows}")
     if getattr(algo, "shield_imitation", 0.0) > 0.0 and not config.env.get("shield", False):
         raise ConfigError(f"{where}: algo.shield_imitation = {algo.shield_imitation} learns "
                           "from the safety filter's replacements and needs env.shield = true")
