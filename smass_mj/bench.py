@@ -236,7 +236,7 @@ def run_bench(sizes: tuple[int, ...] = (1, 16, 64, 256), seconds: float = 2.0,
         name = name.format(big=big)
         a, b = ((kind, big if n == "big" else int(n)) for kind, n in ends)
         if a not in runs or b not in runs:
-            ratios[name] = of_medians[name] = float("nan")
+            ratios[name] = of_medians[name] = None  # its sizes were not measured
             continue
         paired[name] = []
         for r in range(repeats):

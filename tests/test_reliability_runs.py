@@ -199,6 +199,30 @@ def test_a_run_without_a_checkpoint_resumes_from_scratch(tmp_path: Path) -> None
     assert ckpt.load_checkpoint(run / "checkpoint.pt")["trainer"]["global_step"] == 512
 
 
+def test_a_run_that_lost_its_checkpoint_is_not_cleared(tmp_path: Path) -> None:
+    # best.pt and the policy come only with or after a checkpoint: this run got past its
+    # first one, so its results are kept and both ways of reusing it are refused
+    run = train(tmp_path, "ppo-gae", 512, FAST_PPO)
+    (run / "checkpoint.pt").unlink()
+    before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    for again in (lambda: run_training(None, None, 1024, 0, None, None, [], None, True, run,
+                                       make_toy_vec),
+                  lambda: train(tmp_path, "ppo-gae", 512, FAST_PPO)):
+        with pytest.raises(ConfigError, match="has no checkpoint.pt but holds best.pt") as exc:
+            again()
+        assert "\n" not in str(exc.value)
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
+
+
+def test_a_folder_that_is_not_a_run_is_not_reused_as_out(tmp_path: Path) -> None:
+    mine = tmp_path / "run" / "tb"
+    mine.mkdir(parents=True)
+    (mine / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="is not a run directory"):
+        train(tmp_path, "ppo-gae", 512, FAST_PPO)
+    assert (mine / "notes.txt").read_text() == "mine"
+
+
 # --- 11: resuming below the steps already done ------------------------------------------------
 
 

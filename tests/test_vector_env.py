@@ -138,7 +138,7 @@ def test_bench_measures_every_configuration_in_interleaved_rounds():
         assert len(r["rates"]) == 2 and all(rate > 0 for rate in r["rates"])
         assert r["median_steps_per_s"] == pytest.approx(np.median(r["rates"]))
         rates[r["kind"], r["num_envs"]] = r["rates"]
-    assert np.isnan(result["ratios"]["vector_16_over_sync_16"])  # no vector run at N = 16
+    assert result["ratios"]["vector_16_over_sync_16"] is None  # no vector run at N = 16
     # ratios: the median of paired runs, and the ratio of the rows' medians beside it
     paired = result["ratios_paired"]["vector_1_over_raw_1"]
     assert len(paired) == 2 and all(0 < x < 10 for x in paired)

@@ -58,9 +58,12 @@ def run(args: argparse.Namespace) -> int:
                        progress=lambda s: console.print(f"measuring {s} ...", style="dim"))
     console.print(table(result))
     for k, v in result["ratios"].items():
+        if v is None:
+            console.print(f"{k}: not measured (--sizes leaves out one of its sizes)")
+            continue
         pairs = ", ".join(f"{x:.2f}" for x in result["ratios_paired"].get(k, []))
         console.print(f"{k}: {v:.2f} (median of paired runs: {pairs}; ratio of the rows' "
                       f"medians {result['ratios_of_medians'][k]:.2f})")
     if args.json:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        args.json.write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
     return 0

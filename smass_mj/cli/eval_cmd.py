@@ -96,10 +96,14 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
+# episodes per scenario: every record is kept for the report (about 1 kB each)
+MAX_EPISODES = 100_000
+
+
 def validate(args: argparse.Namespace) -> None:
     """ValueError for a bad option or output path, before any scenario or policy loads."""
-    if args.episodes < 1:
-        raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
+    if not 1 <= args.episodes <= MAX_EPISODES:
+        raise ValueError(f"--episodes must be in 1..{MAX_EPISODES}, got {args.episodes}")
     if args.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.max_envs < 1:
@@ -110,6 +114,10 @@ def validate(args: argparse.Namespace) -> None:
         raise ValueError(f"--ray-cpus must be in 1..1024, got {args.ray_cpus}")
     check_file(args.json, "--json")
     check_file(args.markdown, "--markdown")
+    if args.json is not None and args.markdown is not None \
+            and args.json.resolve() == args.markdown.resolve():
+        raise ValueError(f"--json and --markdown are the same file {args.json}: one would "
+                         "overwrite the other")
     check_dir(args.videos, "--videos")
     if args.videos is not None:
         from smass_mj.render import gl

@@ -47,6 +47,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--episodes must be in 1..1000, got {args.episodes}")
     if not 0 <= args.seed < 2**63:
         raise ValueError(f"--seed must be in 0..2**63-1, got {args.seed}")
+    for option, names in (("--policies", args.policies), ("--suites", args.suites)):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"{option} names {', '.join(twice)} more than once")
     md = args.markdown if args.markdown is not None else args.out / "leaderboard.md"
     check_dir(args.out, "--out")
     check_file(md, "--markdown", (".md",))

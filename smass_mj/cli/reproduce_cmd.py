@@ -7,6 +7,7 @@ import functools
 from pathlib import Path
 from typing import Any
 
+from smass_mj.cli.eval_cmd import MAX_EPISODES
 from smass_mj.cli.outputs import check_dir
 from smass_mj.errors import ConfigError
 
@@ -88,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
                         ("--episodes", args.episodes), ("--cpus-per-trial", args.cpus_per_trial)):
         if value is not None and value <= 0:
             raise ConfigError(f"{name} must be positive, got {value}")
+    if args.episodes is not None and args.episodes > MAX_EPISODES:
+        raise ConfigError(f"--episodes must be at most {MAX_EPISODES}, got {args.episodes}")
     check_dir(args.out, "--out")
     check_dir(args.figures, "--figures")
     only = tuple(k.strip() for k in args.only.split(",") if k.strip())

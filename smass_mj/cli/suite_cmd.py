@@ -26,7 +26,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from smass_mj.cli.eval_cmd import add_common, execute, validate
+from smass_mj.cli.eval_cmd import MAX_EPISODES, add_common, execute, validate
 from smass_mj.cli.outputs import check_file
 from smass_mj.evaluation.suites import DEFAULT_LAYOUTS, SUITES, suite_scenarios
 
@@ -43,7 +43,7 @@ def add_parser(sub: Any) -> None:
                          "wind, waves and sensor noise")
     p.add_argument("name", metavar="NAME", help=f"suite: {', '.join(names)}")
     add_common(p)
-    p.add_argument("--layouts", type=int, default=DEFAULT_LAYOUTS, metavar="N",
+    p.add_argument("--layouts", type=int, default=None, metavar="N",
                    help=f"random layouts of the random suite (default {DEFAULT_LAYOUTS})")
     g = p.add_argument_group(f"suite {ROBUSTNESS}")
     g.add_argument("--policies", metavar="P,Q,...", default=None,
@@ -64,6 +64,8 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     validate(args)
+    if args.layouts is not None and args.name != "random":
+        raise ValueError(f"--layouts goes with suite random, not {args.name!r}")
     if args.name == ROBUSTNESS:
         return run_robustness(args)
     if args.name not in SUITES:
@@ -72,9 +74,10 @@ def run(args: argparse.Namespace) -> int:
     given = [f"--{k.replace('_', '-')}" for k in ROBUSTNESS_ONLY if getattr(args, k, None)]
     if given:
         raise ValueError(f"{given[0]} goes with suite {ROBUSTNESS}, not {args.name!r}")
-    if args.layouts < 1:
-        raise ValueError(f"--layouts must be at least 1, got {args.layouts}")
-    scenarios, notes = suite_scenarios(args.name, args.layouts)
+    layouts = DEFAULT_LAYOUTS if args.layouts is None else args.layouts
+    if not 1 <= layouts <= MAX_EPISODES:
+        raise ValueError(f"--layouts must be in 1..{MAX_EPISODES}, got {layouts}")
+    scenarios, notes = suite_scenarios(args.name, layouts)
     return execute(scenarios, [args.episodes] * len(scenarios), args, suite=args.name,
                    notes=notes)
 

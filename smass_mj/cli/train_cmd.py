@@ -28,7 +28,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--algo", choices=("ppo-gae", "ppo", "a2c", "ddpg"), default=None,
                    help="algorithm (default: ppo-gae, or the one in --config)")
     p.add_argument("--steps", type=int, help="total environment steps")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=None, help="random seed of a new run (default 0)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<algo>-...)")
     p.add_argument("--config", type=Path, help="a train/*.toml file")
     p.add_argument("--envs", type=int, help="parallel sub-environments")
@@ -77,6 +77,14 @@ def run(args: argparse.Namespace) -> int:
                           "or --resume DIR")
     if args.resume is not None and not args.resume.is_dir():
         raise ConfigError(f"{args.resume}: no such run directory")
+    if args.resume is not None:
+        given = [o for o, v in (("--seed", args.seed), ("--out", args.out),
+                                ("--config", args.config)) if v is not None]
+        if given:
+            raise ConfigError(f"{given[0]} does not apply to --resume: the run keeps its own "
+                              "config.toml, seed and directory (--set overrides a value)")
+    if args.seed is None:
+        args.seed = 0
     for name, value in (("--steps", args.steps), ("--envs", args.envs)):
         if value is not None and value < 1:
             raise ConfigError(f"{name} must be a positive integer, got {value}")

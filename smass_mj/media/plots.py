@@ -259,10 +259,17 @@ def read_metrics(path: Path) -> dict[str, np.ndarray]:
     """Columns of a metrics CSV as float arrays (blank or non-numeric cells are NaN)."""
     if not path.is_file():
         raise SmassError(f"{path}: no such file")
-    with open(path, newline="") as f:
-        reader = csv.DictReader(f)
-        rows = list(reader)
-        names = reader.fieldnames or []
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            names = reader.fieldnames or []
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise SmassError(f"{path}: not a metrics CSV ({e})"[:300]) from None
+    missing = [c for c in ("step", "mean_return", "success_rate") if c not in names]
+    if missing:
+        raise SmassError(f"{path}: not a training run's metrics.csv (no column "
+                         f"{', '.join(missing)})")
     if not rows:
         raise SmassError(f"{path}: no rows yet")
 

@@ -9,6 +9,10 @@ Outputs, by the path given:
     ``*.mp4``: H.264 (libx264, yuv420p, faststart) through imageio's ffmpeg plugin;
     ``*.gif``: an animated GIF (frames are kept in memory, about 0.3 MB each at 640x480);
     a directory (existing, or a path without suffix): ``frame_00000.png``, ...
+
+A video is written to a temporary file beside ``path`` and renamed over it once the
+episode has ended, so an interrupted render leaves an existing video as it was; a
+directory that already holds frames is refused (two renders' frames would mix).
 """
 
 from __future__ import annotations
@@ -45,9 +49,15 @@ class FrameSink:
         self._writer: Any = None
         self._gif: list[Any] = []
         if kind == "png":
+            old = next(path.glob("frame_*.png"), None) if path.is_dir() else None
+            if old is not None:
+                raise ValueError(f"--out {path}: holds frames of another render ({old.name}); "
+                                 "give an empty or new directory")
             path.mkdir(parents=True, exist_ok=True)
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
+        # the video is written here and renamed over ``path`` by close(keep=True)
+        self._partial = path.with_name(f".{path.stem}.partial{path.suffix}")
 
     def append(self, frame: np.ndarray) -> None:
         """Add one (H, W, 3) uint8 frame."""
@@ -62,7 +72,7 @@ class FrameSink:
                 import imageio.v2 as imageio
 
                 self._writer = imageio.get_writer(
-                    self.path, format="FFMPEG", mode="I", fps=self.fps, codec="libx264",
+                    self._partial, format="FFMPEG", mode="I", fps=self.fps, codec="libx264",
                     pixelformat="yuv420p", quality=7, macro_block_size=2,
                     ffmpeg_params=["-preset", "veryfast", "-movflags", "+faststart"], ffmpeg_log_level="error")
             self._writer.append_data(frame)
@@ -74,15 +84,23 @@ class FrameSink:
                                         compress_level=1)
         self.count += 1
 
-    def close(self) -> None:
-        """Finish the file (for GIF: encode every frame now)."""
+    def close(self, keep: bool = True) -> None:
+        """Finish the file (for GIF: encode every frame now) and put it at ``path``; with
+        ``keep=False`` (the episode did not end) drop it and leave ``path`` as it was."""
         if self._writer is not None:
             self._writer.close()
             self._writer = None
-        if self._gif:
-            self._gif[0].save(self.path, save_all=True, append_images=self._gif[1:],
-                              duration=round(1000 / self.fps), loop=0, optimize=False)
-            self._gif = []
+        if self._gif and keep:
+            self._gif[0].save(self._partial, format="GIF", save_all=True,
+                              append_images=self._gif[1:], duration=round(1000 / self.fps),
+                              loop=0, optimize=False)
+        self._gif = []
+        if self.kind == "png" or not self._partial.exists():
+            return
+        if keep:
+            self._partial.replace(self.path)
+        else:
+            self._partial.unlink()
 
 
 def output_kind(path: Path) -> str:
@@ -118,6 +136,7 @@ def run_episode(scenario: str | Scenario, policy: Actor, *, policy_name: str = "
     total = min(limit, max_steps) if max_steps is not None else limit
     recorder = Recorder(engine, [(0, seed)], policy_name, trajectories=True)
     renderer = sink = None
+    ended = False
     what = escape(f"{sc.name} -> {out}" if out is not None else sc.name)
     columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("steps"), TimeElapsedColumn(), TimeRemainingColumn())
@@ -143,9 +162,10 @@ def run_episode(scenario: str | Scenario, policy: Actor, *, policy_name: str = "
                          max_steps=max_steps)
             steps = len(recorder.records[0].trajectory.time) - 1  # type: ignore[union-attr]
             bar.update(task, total=steps, completed=steps)
+        ended = True
         return recorder.records[0]
     finally:
         if sink is not None:
-            sink.close()
+            sink.close(keep=ended)
         if renderer is not None:
             renderer.close()

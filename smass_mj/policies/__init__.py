@@ -65,6 +65,9 @@ def load(spec: str | Path | None, scenario: str = "", *,
             spec = "scripted"
         else:
             return load_policy(bundled_path(name)), name
+    if not str(spec).strip():  # Path("") is ".", the working directory
+        raise PolicyError("--policy is empty: give a bundled name, a run directory or a "
+                          "policy file")
     if str(spec) == "scripted":
         from smass_mj.baselines.scripted import ScriptedPolicy
 

@@ -117,9 +117,9 @@ def run_training(
         if run.checkpoint_path.exists():
             checkpoint = load_checkpoint(run.checkpoint_path)
         else:  # killed before its first checkpoint: nothing to resume, start it again
+            run.clear_partial()
             _note(f"{run.path} has no checkpoint.pt (the run stopped before its first "
                   "one): starting it from scratch with its config.toml")
-            run.clear_partial()
     else:
         config = load_config(config_file, algo, overrides)
         config.scenario = scenario_spec or config.scenario
@@ -208,6 +208,29 @@ def train_or_resume(
                         on_update=on_update)
 
 
+def _restore(trainer: Any, stats: RolloutStats, checkpoint: dict[str, Any], run: RunDir,
+             config: TrainConfig) -> tuple[tuple[float, float], float]:
+    """Load a resumed run's checkpoint into ``trainer`` and ``stats``, then rewrite its
+    ``config.toml`` (a checkpoint that does not fit leaves it as it was); returns the best
+    score and the wall time so far."""
+    try:
+        trainer.load_state_dict(checkpoint["trainer"])
+        stats.load_state_dict(checkpoint["loop"]["stats"])
+    except (KeyError, RuntimeError, ValueError) as e:
+        lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+        reason = " ".join(lines[:2]) or type(e).__name__  # torch's first line is a title
+        raise PolicyError(
+            f"{run.checkpoint_path}: does not fit this configuration ({reason[:300]}); "
+            "an override of the network's shape (algo.hidden_size, ...) cannot apply "
+            "to a resumed run"
+        ) from None
+    run.write_config(config.to_toml())  # records a longer total_steps or overrides
+    loop = checkpoint["loop"]
+    restore_rng_state(checkpoint["rng"])
+    run.truncate_metrics(trainer.global_step)
+    return (float(loop["best_success"]), float(loop["best_return"])), float(loop["wall_time"])
+
+
 def _train(
     config: TrainConfig,
     run: RunDir,
@@ -224,22 +247,7 @@ def _train(
     best = (-math.inf, -math.inf)
     wall_time = 0.0
     if checkpoint is not None:
-        try:
-            trainer.load_state_dict(checkpoint["trainer"])
-            stats.load_state_dict(checkpoint["loop"]["stats"])
-        except (KeyError, RuntimeError, ValueError) as e:
-            lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
-            reason = " ".join(lines[:2]) or type(e).__name__  # torch's first line is a title
-            raise PolicyError(
-                f"{run.checkpoint_path}: does not fit this configuration ({reason[:300]}); "
-                "an override of the network's shape (algo.hidden_size, ...) cannot apply "
-                "to a resumed run"
-            ) from None
-        run.write_config(config.to_toml())  # records a longer total_steps or overrides
-        best = (float(checkpoint["loop"]["best_success"]), float(checkpoint["loop"]["best_return"]))
-        wall_time = float(checkpoint["loop"]["wall_time"])
-        restore_rng_state(checkpoint["rng"])
-        run.truncate_metrics(trainer.global_step)
+        best, wall_time = _restore(trainer, stats, checkpoint, run, config)
     trainer.reset_envs(_env_seed(config.seed, env_resets))
     env_resets += 1
 

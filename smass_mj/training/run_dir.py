@@ -93,6 +93,9 @@ class RunDir:
         if run.checkpoint_path.exists():
             raise ConfigError(f"{run.path}: already holds a run; resume it (--resume) or "
                               "choose another --out")
+        if run.path.is_dir() and not run.config_path.exists() and any(run.path.iterdir()):
+            raise ConfigError(f"{run.path}: holds files and is not a run directory (no "
+                              "config.toml); choose an empty or new --out")
         if run.metrics_path.exists():
             print(f"note: {run.path} holds a run that stopped before its first checkpoint; "
                   "starting afresh there", file=sys.stderr)
@@ -102,11 +105,19 @@ class RunDir:
         return run
 
     def clear_partial(self) -> None:
-        """Remove what a run without a checkpoint left: metrics, TensorBoard events, a
-        lone best.pt, an exported policy, temporary files (``config.toml`` stays)."""
-        for path in (self.metrics_path, self.best_path, self.policy_path,
-                     self.path / "eval.json"):
-            path.unlink(missing_ok=True)
+        """Remove what a run that stopped before its first checkpoint left: metrics,
+        TensorBoard events, temporary files (``config.toml`` stays). A run that holds
+        ``best.pt``, ``policy.safetensors`` or ``eval.json``, which are written only with
+        or after a checkpoint, lost its ``checkpoint.pt`` instead: ConfigError, and
+        nothing is removed."""
+        kept = [p.name for p in (self.best_path, self.policy_path, self.path / "eval.json")
+                if p.exists()]
+        if kept:
+            raise ConfigError(f"{self.path}: has no checkpoint.pt but holds {', '.join(kept)}, "
+                              "which a run writes only with or after its first checkpoint; "
+                              "nothing removed (restore checkpoint.pt, or choose another "
+                              "directory)")
+        self.metrics_path.unlink(missing_ok=True)
         if self.tb_dir.is_dir():
             shutil.rmtree(self.tb_dir)
         for tmp in self.path.glob(".*.tmp"):

@@ -1,0 +1,84 @@
+"""Command-line inputs that would lose data, run without end, or be silently ignored: each
+is one line and exit 2, and what is on disk stays as it was."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smass_mj.cli import main
+from smass_mj.media.video import FrameSink
+
+
+def one_line_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str], words: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and words in err, err
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["eval", "env1", "--episodes", "1000000000"], "--episodes must be in 1..100000"),
+    (["suite", "random", "--layouts", "1000000000"], "--layouts must be in 1..100000"),
+    (["suite", "generalization", "--layouts", "7"], "--layouts goes with suite random"),
+    (["eval", "env1", "--policy", ""], "--policy is empty"),
+    (["manoeuvre", "turning", "--timestep", "1e-9"], "--timestep must be in 1e-4..1 s"),
+    (["leaderboard", "--policies", "general", "general"], "--policies names general more"),
+])
+def test_a_request_without_end_or_sense_is_refused(argv: list[str], words: str,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    one_line_exit_2(argv, capsys, words)
+
+
+def test_json_and_markdown_to_one_file_are_refused(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "r.json"
+    one_line_exit_2(["eval", "env1", "--json", str(out), "--markdown", str(out)], capsys,
+                    "are the same file")
+
+
+def test_resume_refuses_options_it_would_ignore(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.toml").write_text('algorithm = "ppo-gae"\nscenario = "env1"\n')
+    for option in (["--seed", "5"], ["--out", str(tmp_path / "elsewhere")],
+                   ["--config", "train/a2c.toml"]):
+        one_line_exit_2(["train", "--resume", str(run), *option], capsys,
+                        f"{option[0]} does not apply to --resume")
+    assert not (tmp_path / "elsewhere").exists()
+
+
+def test_plot_refuses_a_file_that_is_not_metrics(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    good = tmp_path / "curves.png"
+    good.write_bytes(b"a figure")
+    (tmp_path / "metrics.csv").write_text("a,b\n1,2\n")
+    one_line_exit_2(["plot", str(tmp_path)], capsys, "not a training run's metrics.csv")
+    (tmp_path / "metrics.csv").write_bytes(b"\x88\x89\xff\n")
+    one_line_exit_2(["plot", str(tmp_path)], capsys, "metrics.csv")
+    assert good.read_bytes() == b"a figure"
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_a_video_that_does_not_finish_leaves_the_old_one(tmp_path: Path, suffix: str) -> None:
+    path = tmp_path / f"v{suffix}"
+    path.write_bytes(b"the good video")
+    sink = FrameSink(path, suffix[1:], 10.0)
+    frame = np.zeros((16, 16, 3), dtype=np.uint8)
+    for _ in range(3):
+        sink.append(frame)
+    sink.close(keep=False)  # interrupted: the episode did not end
+    assert path.read_bytes() == b"the good video" and list(tmp_path.iterdir()) == [path]
+    sink = FrameSink(path, suffix[1:], 10.0)
+    for _ in range(3):
+        sink.append(frame)
+    sink.close()
+    assert path.read_bytes() != b"the good video" and list(tmp_path.iterdir()) == [path]
+
+
+def test_frames_into_a_folder_of_frames_are_refused(tmp_path: Path) -> None:
+    (tmp_path / "frame_00000.png").write_bytes(b"another render")
+    with pytest.raises(ValueError, match="holds frames of another render"):
+        FrameSink(tmp_path, "png", 10.0)
