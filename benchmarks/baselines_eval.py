@@ -61,7 +61,7 @@ def run_episodes(policy, layouts: list[Scenario], seed: int = 0, record: int = 0
     out: list[dict] = [{}] * n
     seen: list[np.ndarray] = []
     judge = any(sc.target_ships for sc in layouts)
-    nearest = engine.nearest.copy()  # smallest return so far (u) and when (s)
+    nearest = engine.state.sensing.nearest.copy()  # smallest return so far (u) and when (s)
     nearest_time = np.zeros(n)
     active = np.zeros(n, dtype=np.int64)  # decisions with an active encounter
     compliant = np.zeros(n, dtype=np.int64)  # ... whose rudder command complied
@@ -69,8 +69,8 @@ def run_episodes(policy, layouts: list[Scenario], seed: int = 0, record: int = 0
         if len(seen) * n < record:
             seen.append(obs[running].copy())
         obs, _, terminated, truncated = engine.step(policy.act(obs))
-        closer = running & (engine.nearest < nearest)
-        nearest[closer] = engine.nearest[closer]
+        closer = running & (engine.state.sensing.nearest < nearest)
+        nearest[closer] = engine.state.sensing.nearest[closer]
         nearest_time[closer] = engine.state.episode.time[closer]
         if judge:  # the step's own judgement, as the evaluation runner counts it
             active += engine.state.judgement.active & running

@@ -36,7 +36,8 @@ def add_common(p: argparse.ArgumentParser) -> None:
     """The options ``eval`` and ``suite`` share."""
     p.add_argument("--policy", metavar="RUN_DIR|CHECKPOINT|NAME", default=None,
                    help="a run directory, checkpoint (.pt), policy file, bundled name "
-                        "(env1, env2, general, colregs) or a baseline (scripted, apf, vo, "
+                        "(env1, env2, general, robust, colregs, colregs-safe) or a baseline "
+                        "(scripted, apf, vo, "
                         "planner); default: each scenario's bundled policy")
     p.add_argument("--episodes", type=int, default=1, metavar="N",
                    help="episodes per scenario (default 1)")

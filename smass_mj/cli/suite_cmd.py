@@ -11,7 +11,7 @@ Suites (:mod:`smass_mj.evaluation.suites`): ``train`` (Env1, Env2), ``generaliza
 Imazu 1-22)
 swept over current, wind, sea state and sensor noise (:mod:`smass_mj.evaluation.robustness`),
 every policy on the same episodes; ``--policy P`` is ``--policies P``. Default policies:
-``general`` and ``robust`` (each left out with a note while this install lacks it).
+every bundled one (each left out with a note while this install lacks it).
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ def add_parser(sub: Any) -> None:
                    help=f"random layouts of the random suite (default {DEFAULT_LAYOUTS})")
     g = p.add_argument_group(f"suite {ROBUSTNESS}")
     g.add_argument("--policies", metavar="P,Q,...", default=None,
-                   help="policies to compare, comma-separated (default: the bundled general "
-                        "and robust)")
+                   help="policies to compare, comma-separated (default: every bundled "
+                        "policy)")
     g.add_argument("--factors", metavar="F,G,...", default=None,
                    help="factors to sweep, comma-separated: current, wind, waves, noise "
                         "(default: all)")
