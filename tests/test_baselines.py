@@ -366,3 +366,25 @@ def test_sensing_baselines_act_on_a_batch_like_on_single_observations() -> None:
     for name in ("apf", "vo"):
         policy = make(name)
         assert policy.act(obs).tolist() == [int(policy.act(o)) for o in obs]
+
+
+def test_the_baselines_benchmark_runs_its_episodes() -> None:
+    """benchmarks/baselines_eval.py, which writes docs/results/baselines.json, runs on
+    held-out layouts (two of random and two of random-encounters here)."""
+    import importlib.util
+    from pathlib import Path
+
+    from smass_mj.baselines import make
+    from smass_mj.evaluation.suites import held_out_layouts
+    from smass_mj.scenarios import load
+
+    path = Path(__file__).parent.parent / "benchmarks" / "baselines_eval.py"
+    spec = importlib.util.spec_from_file_location("baselines_eval", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for generator in ("random", "random-encounters"):  # one engine per generator
+        layouts = held_out_layouts(load(generator), 2)
+        out, seen = module.run_episodes(make("apf"), layouts, record=4)
+        assert [o["scenario"] for o in out] == [sc.name for sc in layouts]
+        assert all(o["min_clearance"] >= 0 and o["time"] > 0 for o in out)
+        assert len(seen) == 4

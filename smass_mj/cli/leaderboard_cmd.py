@@ -25,7 +25,9 @@ from smass_mj.evaluation.leaderboard import POLICIES, SUITES, build, markdown
 
 def add_parser(sub: Any) -> None:
     p = sub.add_parser("leaderboard", help="every policy and baseline on every suite",
-                       description=__doc__.splitlines()[0] if __doc__ else None)
+                       description="Every policy and baseline on every suite, one table: "
+                                   "DIR/leaderboard.json, a figure per suite and a "
+                                   "markdown page.")
     p.add_argument("--policies", nargs="+", default=list(POLICIES), metavar="POLICY",
                    help=f"bundled names, baselines or policy files (default: "
                         f"{' '.join(POLICIES)})")
