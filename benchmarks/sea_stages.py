@@ -1,4 +1,4 @@
-"""What the sea and sensing stages would cost the vector env (issue 17's >= 0.8x target).
+"""What the sea's forcing and sensing kernels cost, apart from the engine.
 
 Times, in one process and interleaved: the vector env's step at ``--envs`` ships in still
 water (random sticky actions on ``--scenario``), the forcing stage (``SeaForcing.plan``: a
@@ -6,9 +6,10 @@ vortex current, gusty wind and a 12-component sea on every hull, 2 substeps) and
 sensing stage
 (``Sensing``: rangefinder noise with dropouts, false returns and a scan delay, pose noise,
 rudder delay) for the same number of ships; prints microseconds per batch decision and
-the step rate the vector env would keep with both stages added, as a fraction of its
-still-water rate. The stages are not in the engine yet, so this adds their measured time
-to the measured step; it leaves out the cost of wiring them in.
+the still-water step rate with the two kernels' time added, as a fraction of the
+still-water rate: a bound on what the sea can cost. The engine's own sea (``smass-mj
+bench``, row (e)) costs more: its per-episode draws at resets and the measured copy of
+the state come on top.
 
     python benchmarks/sea_stages.py [--envs 256] [--seconds 5]
     python benchmarks/sea_stages.py --scenario imazu06 --hulls 3   # two target ships
