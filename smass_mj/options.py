@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 DISCRETE_RUDDER_DEG = (-45.0, -25.0, 0.0, 25.0, 45.0)
 CONTINUOUS_RUDDER_DEG = 45.0  # a continuous action a in [-1, 1] commands a * this
+MAX_JITTER = (10.0, 180.0)  # start_jitter: position std (u), heading std (deg)
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,12 @@ def _jitter(value: object) -> tuple[float, float]:
     sj = (float(value[0]), float(value[1]))
     if not all(0 <= x < float("inf") for x in sj):
         raise bad
-    if sj[1] > 360.0:  # a heading std beyond a turn is no jitter anyone means
-        raise ValueError(f"start_jitter: heading std must be at most 360 deg, got {sj[1]:g}")
+    # as train configs' env.start_jitter: a wider position std finds no start clear of the
+    # obstacles in 20 draws (the start then stays the scenario's), a wider heading std is
+    # a uniform heading already
+    if sj[0] > MAX_JITTER[0] or sj[1] > MAX_JITTER[1]:
+        raise ValueError(f"start_jitter must be at most ({MAX_JITTER[0]:g} u, "
+                         f"{MAX_JITTER[1]:g} deg), got {value!r}")
     return sj
 
 

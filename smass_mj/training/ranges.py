@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from smass_mj.errors import ConfigError
+from smass_mj.options import MAX_JITTER
 
 MAX_ENVS = 4096
 MAX_ROLLOUT = 2**20  # transitions per update (num_envs * num_steps)
@@ -105,8 +106,8 @@ RANGES: dict[str, Range] = {
     "env.timestep": Range(1e-4, 1.0),
     "env.layout_pool": Range(1, 10**5),
     "env.pixel_size": Range(8, 512),  # px, smass_mj.render.camera.MAX_SIDE
-    "env.start_jitter[0]": Range(0.0, 10.0),  # position std, u
-    "env.start_jitter[1]": Range(0.0, 180.0),  # heading std, deg
+    "env.start_jitter[0]": Range(0.0, MAX_JITTER[0]),  # position std, u
+    "env.start_jitter[1]": Range(0.0, MAX_JITTER[1]),  # heading std, deg
 }
 
 
