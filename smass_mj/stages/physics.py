@@ -6,12 +6,14 @@ The force model (the design card's "plugin-like Python callback",
 each substep's Nomoto yaw moment into the plan; the backend then runs the substeps, each
 with its row of the plan as ``qfrc_applied``, and counts the contacts after each
 (:mod:`smass_mj.backends`). The hydrodynamic damping and the surge set-point are MJCF
-(:mod:`smass_mj.world`). MuJoCo counts a step's contacts at the pose the step starts from,
-so the pose a decision ends in is counted by the next decision's first substep; for the
-envs whose episode this decision could end without a contact (a target within reach, the
-time limit), :func:`final_contacts` counts that pose's contacts at once, so no episode ends
-in success or at its time limit with the hull in contact. MMG hulls (``params.mmg``) have forces that depend on the state
+(:mod:`smass_mj.world`). MMG hulls (``params.mmg``) have forces that depend on the state
 within a decision and step substep by substep instead (:mod:`smass_mj.stages.mmg_forces`).
+
+MuJoCo counts a step's contacts at the pose the step starts from, so the pose a decision
+ends in is counted by the next decision's first substep; for the envs whose episode this
+decision could end without a contact (a target within reach, the time limit),
+:func:`final_contacts` counts that pose's contacts at once, so no episode ends in success
+or at its time limit with the hull in contact.
 """
 
 from __future__ import annotations

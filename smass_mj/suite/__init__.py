@@ -98,5 +98,6 @@ def load(scenario: str | Path | ScenarioSource, task: str = "navigate",
     return kind(physics, task_obj, n_sub_steps=1, **env_kwargs)
 
 
-__all__ = ["ALL_TASKS", "TASKS", "Colregs", "FlatEnvironment", "Navigate", "Physics", "ShipTask", "load",
+__all__ = ["ALL_TASKS", "TASKS", "Colregs", "FlatEnvironment", "Navigate", "Physics", "ShipTask",
+           "load",
            "tagged"]
