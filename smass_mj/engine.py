@@ -15,7 +15,6 @@ are clockwise from the bow, in rad, in (-pi, pi]: positive to starboard.
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -31,6 +30,7 @@ from smass_mj.options import (
     DISCRETE_RUDDER_DEG,
     EngineOptions,
     check_seed,
+    is_integer,
 )
 from smass_mj.params import SensorParams, ShipParams
 from smass_mj.safety.params import load_safety
@@ -95,8 +95,7 @@ class Engine:
                  seed: int | None = None, backend: str = "auto") -> None:
         self.options = o = options or EngineOptions()
         o.validate()
-        if not isinstance(num_envs, numbers.Integral) or isinstance(num_envs, bool) \
-                or num_envs < 1:
+        if not is_integer(num_envs) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if backend not in ("auto", "batch", "serial") or (backend == "serial" and num_envs > 1):
             raise ValueError(f"backend must be auto, batch or serial (serial for one env), "

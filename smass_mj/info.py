@@ -132,7 +132,7 @@ class InfoTable:
         """The info dict of env i, in Python values."""
         out = {name: read(i) for name, read in self._one}
         sc = self.scenarios[i]
-        out["scenario"] = sc.name if sc is not None else ""
+        out["scenario"] = self._scenario_names[i]
         if self.ships:
             out.update(self._ships_one(i, sc))
         return out

@@ -65,10 +65,15 @@ class EngineOptions:
                 raise ValueError(f"{key} must be True or False, got {getattr(self, key)!r}")
 
 
+def is_integer(value: object) -> bool:
+    """An integer, numpy's included, and not a bool (which Python counts as one)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
 def check_seed(seed: object) -> None:
     """ValueError unless ``seed`` is a non-negative integer (a float, string or bool seed
     would be taken as some other seed without a word)."""
-    if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or seed < 0:
+    if not is_integer(seed) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {type(seed).__name__} "
                          f"{seed!r}")
 

@@ -22,13 +22,25 @@ def one_line_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str], words: 
     (["eval", "env1", "--episodes", "1000000000"], "--episodes must be in 1..100000"),
     (["suite", "random", "--layouts", "1000000000"], "--layouts must be in 1..100000"),
     (["suite", "generalization", "--layouts", "7"], "--layouts goes with suite random"),
-    (["eval", "env1", "--policy", ""], "--policy is empty"),
-    (["manoeuvre", "turning", "--timestep", "1e-9"], "--timestep must be in 1e-4..1 s"),
+    (["manoeuvre", "turning", "--timestep", "1e-9"], "--timestep must be in 0.0001..1 s"),
     (["leaderboard", "--policies", "general", "general"], "--policies names general more"),
 ])
 def test_a_request_without_end_or_sense_is_refused(argv: list[str], words: str,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:
+                                                   capsys: pytest.CaptureFixture[str],
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    def started(*_: object, **__: object) -> None:
+        raise AssertionError("the request ran instead of being refused")
+
+    # a lost check fails here at once rather than running 1e9 episodes or a 1e-9 s trial
+    monkeypatch.setattr("smass_mj.evaluation.runner.run", started)
+    monkeypatch.setattr("smass_mj.cli.suite_cmd.suite_scenarios", started)
+    monkeypatch.setattr("smass_mj.manoeuvres.run.run_manoeuvre", started)
+    monkeypatch.setattr("smass_mj.cli.leaderboard_cmd.build", started)
     one_line_exit_2(argv, capsys, words)
+
+
+def test_an_empty_policy_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    one_line_exit_2(["eval", "env1", "--policy", ""], capsys, "--policy is empty")
 
 
 def test_json_and_markdown_to_one_file_are_refused(tmp_path: Path,

@@ -278,8 +278,8 @@ def test_the_limits_agree_with_the_engine_and_the_world() -> None:
      "v = [[0.0, 0.0], [0.0, 0.0]]", ("environment.current", "got 3")),
     ("[start]\nposition = [-3.0, 0.0]\nheading_deg = 1e12",
      ("start.heading_deg", "-360 and 360 deg")),
-    ("[[target_ships]]\nposition = [-3.1, 0.0]\nheading_deg = 180.0",
-     ("target_ships[0].position", "less than a hull length")),
+    ("[[target_ships]]\nposition = [-3.0, 0.02]\nheading_deg = 180.0",
+     ("target_ships[0].position", "less than a beam")),
     ("[[target_ships]]\nposition = [2.0, 0.0]\nheading_deg = 180.0\nwaypoints = [[0.0, 0.0]]",
      ("target_ships[0].waypoints", "only with behaviour 'waypoints'")),
     ('[[target_ships]]\nposition = [2.0, 0.0]\nheading_deg = 180.0\nbehaviour = "rudder"\n'

@@ -199,10 +199,10 @@ class Trainer:
 
         # --- learn ------------------------------------------------------------------------
         actor_losses, critic_losses, q_values = [], [], []
-        # the buffer's fill, not the step count, gates learning: a resumed run (whose buffer
-        # is not checkpointed) refills learning_starts transitions first, as a fresh one
-        if self.buffer.size >= max(cfg.batch_size, min(cfg.learning_starts,
-                                                       self.buffer.capacity)):
+        # a resumed run (whose buffer is not checkpointed) also refills learning_starts
+        # transitions first, as a fresh one has them when its step count gets there
+        if self.global_step >= cfg.learning_starts and self.buffer.size >= max(
+                cfg.batch_size, min(cfg.learning_starts, self.buffer.capacity)):
             for _ in range(cfg.gradient_steps):
                 obs, next_obs, actions, rewards, terminated = self.buffer.sample(cfg.batch_size)
                 obs, next_obs = self._normalized(obs), self._normalized(next_obs)

@@ -106,8 +106,12 @@ def run(args: argparse.Namespace) -> int:
         check_file(getattr(args, opt), f"--{opt}")
     if args.plot is not None and args.plot.suffix.lower() not in PLOT_SUFFIXES:
         raise ValueError(f"--plot {args.plot}: use a {', '.join(PLOT_SUFFIXES)} file")
-    if not 1e-4 <= args.timestep <= 1.0:  # as env.timestep: a trial is minutes of ship time
-        raise ValueError(f"--timestep must be in 1e-4..1 s, got {args.timestep:g}")
+    from smass_mj.training.ranges import RANGES
+
+    bound = RANGES["env.timestep"]  # as a training run's: a trial is minutes of ship time
+    if not bound.contains(args.timestep):
+        raise ValueError(f"--timestep must be in {bound.low:g}..{bound.high:g} s, got "
+                         f"{args.timestep:g}")
     from smass_mj.manoeuvres.run import run_manoeuvre
     from smass_mj.manoeuvres.ships import check_rudder, load_ship
 

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from gymnasium import spaces
 
+from smass_mj.options import is_integer
 from smass_mj.render.camera import MAX_SIDE, ShipCamera
 
 if TYPE_CHECKING:
@@ -61,8 +62,7 @@ def split_options(options: dict[str, Any]) -> tuple[dict[str, Any], PixelSpec | 
     if camera is not None and not isinstance(camera, str):
         raise ValueError(f"pixel_camera must be a camera name of the scene, got "
                          f"{type(camera).__name__} {camera!r}")
-    if size is not None and (not isinstance(size, int) or isinstance(size, bool)
-                             or not 8 <= size <= MAX_SIDE):
+    if size is not None and (not is_integer(size) or not 8 <= size <= MAX_SIDE):
         raise ValueError(f"pixel_size must be an integer in 8..{MAX_SIDE} px, got "
                          f"{type(size).__name__} {size!r}")
     opts["observation"] = PIXEL_OBSERVATIONS[obs]

@@ -158,10 +158,10 @@ class Scenario:
                        -math.degrees(self.ship.rudder_limit),
                        math.degrees(self.ship.rudder_limit), "deg", "the rudder limit")
             apart = math.hypot(ts.x - self.start_x, ts.y - self.start_y)
-            if apart < self.ship.length:
+            if apart < self.ship.beam:  # two hulls of this beam overlap whatever their headings
                 lim.fail(src, f"{where}.position", f"{apart:g} u from the own ship's start, "
-                         f"less than a hull length ({self.ship.length:g} u): the hulls "
-                         "would touch from the start")
+                         f"less than a beam ({self.ship.beam:g} u): the hulls overlap at "
+                         "the start")
         if self.start_heading is not None:
             lim.within(src, "start.heading_deg", math.degrees(self.start_heading),
                        -lim.MAX_HEADING_DEG, lim.MAX_HEADING_DEG, "deg", "one turn either way")

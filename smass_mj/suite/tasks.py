@@ -30,14 +30,13 @@ with discount 0; one cut by the scenario's time limit ends with discount 1.
 from __future__ import annotations
 
 import collections
-import numbers
 from typing import Any
 
 import numpy as np
 from dm_control.rl import control
 from dm_env import specs
 
-from smass_mj.options import engine_options
+from smass_mj.options import engine_options, is_integer
 from smass_mj.stages import observation
 from smass_mj.suite.physics import Physics
 
@@ -61,9 +60,7 @@ class ShipTask(control.Task):
     def __init__(self, random: int | np.random.RandomState | None = None,
                  **options: Any) -> None:
         if not isinstance(random, np.random.RandomState):
-            if random is not None and (not isinstance(random, numbers.Integral)
-                                       or isinstance(random, bool)
-                                       or not 0 <= random < 2**32):
+            if random is not None and (not is_integer(random) or not 0 <= random < 2**32):
                 raise ValueError(f"random must be an integer seed in 0..2**32-1, a "
                                  f"numpy.random.RandomState or None, got "
                                  f"{type(random).__name__} {random!r}"[:200])
@@ -142,7 +139,7 @@ class Colregs(ShipTask):
                  **options: Any) -> None:
         options.setdefault("target_ship_obs", COLREGS_TARGET_SHIPS)
         k = options["target_ship_obs"]
-        if not isinstance(k, numbers.Integral) or isinstance(k, bool) or k < 1:
+        if not is_integer(k) or k < 1:
             raise ValueError("the colregs task observes target ships: target_ship_obs "
                              f"must be an integer >= 1, got {k!r}")
         super().__init__(random, **options)

@@ -36,6 +36,7 @@ from typing import Any
 
 from smass_mj.errors import ConfigError
 from smass_mj.options import MAX_JITTER
+from smass_mj.render.camera import MAX_SIDE
 
 MAX_ENVS = 4096
 MAX_ROLLOUT = 2**20  # transitions per update (num_envs * num_steps)
@@ -105,7 +106,7 @@ RANGES: dict[str, Range] = {
     "env.n_substeps": Range(1, 100),
     "env.timestep": Range(1e-4, 1.0),
     "env.layout_pool": Range(1, 10**5),
-    "env.pixel_size": Range(8, 512),  # px, smass_mj.render.camera.MAX_SIDE
+    "env.pixel_size": Range(8, MAX_SIDE),  # px
     "env.start_jitter[0]": Range(0.0, MAX_JITTER[0]),  # position std, u
     "env.start_jitter[1]": Range(0.0, MAX_JITTER[1]),  # heading std, deg
 }

@@ -114,9 +114,10 @@ class RunDir:
                 if p.exists()]
         if kept:
             raise ConfigError(f"{self.path}: has no checkpoint.pt but holds {', '.join(kept)}, "
-                              "which a run writes only with or after its first checkpoint; "
-                              "nothing removed (restore checkpoint.pt, or choose another "
-                              "directory)")
+                              "which a run writes only with or after its first checkpoint "
+                              "(best.pt just before it); nothing removed: restore "
+                              "checkpoint.pt, delete those files to start afresh, or choose "
+                              "another directory")
         self.metrics_path.unlink(missing_ok=True)
         if self.tb_dir.is_dir():
             shutil.rmtree(self.tb_dir)
