@@ -307,3 +307,13 @@ def test_half_a_decision_rounds_up_whatever_the_binary_rounding() -> None:
 
     # 0.3 / 0.2 is 1.4999999999999998 in binary; 0.5 / 0.2 is 2.5 exactly
     assert [steps_of(d, 0.2) for d in (0.1, 0.3, 0.5, 0.7, 0.29, 0.31)] == [1, 2, 3, 4, 1, 2]
+
+
+def test_a_ship_at_its_own_size_passes_the_imazu_starts() -> None:
+    # at preset scale the tanker's hull is longer than imazu06's abeam target ship is far
+    # (1.05 u against 1.28 u) but the hulls are clear: only an overlap is refused
+    from smass_mj.cli.eval_cmd import with_ship
+
+    scenarios = [load(f"imazu{k:02d}") for k in (6, 12, 13, 14, 17)]
+    out, _ = with_ship(scenarios, "kvlcc2-nomoto", "preset")
+    assert [sc.name for sc in out] == [sc.name for sc in scenarios]
