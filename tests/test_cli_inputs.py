@@ -7,15 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_reliability_inputs import one_line_exit_2 as exit_2
 
-from smass_mj.cli import main
 from smass_mj.media.video import FrameSink
 
 
 def one_line_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str], words: str) -> None:
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "Traceback" not in err and words in err, err
+    assert words in exit_2(argv, capsys)
 
 
 @pytest.mark.parametrize(("argv", "words"), [

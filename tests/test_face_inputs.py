@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -87,7 +85,7 @@ def test_bool_and_string_continuous_actions_are_refused_by_the_vector_env() -> N
             venv.step(bad)
 
 
-def test_stepping_an_ended_episode_raises_until_reset(tmp_path: Path) -> None:
+def test_stepping_an_ended_episode_raises_until_reset() -> None:
     env = ShipEnv("env1", start_jitter=(0, 0))
     env.reset(seed=0)
     while True:

@@ -37,8 +37,8 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policy", metavar="RUN_DIR|CHECKPOINT|NAME", default=None,
                    help="a run directory, checkpoint (.pt), policy file, bundled name "
                         "(env1, env2, general, robust, colregs, colregs-safe) or a baseline "
-                        "(scripted, apf, vo, "
-                        "planner); default: each scenario's bundled policy")
+                        "(scripted, apf, vo, planner); default: each scenario's bundled "
+                        "policy")
     p.add_argument("--episodes", type=int, default=1, metavar="N",
                    help="episodes per scenario (default 1)")
     p.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")

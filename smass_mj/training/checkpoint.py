@@ -183,8 +183,8 @@ def check_resumed_options(data: dict[str, Any], source: Path | str,
                 raise PolicyError(f"{source}: trained with env.{key} = {was!r}, the "
                                   f"configuration has {now!r} (a resumed run keeps what it "
                                   "observes)")
-    norm = data.get("trainer", {}).get("obs_norm") if isinstance(data.get("trainer"),
-                                                                  dict) else None
+    trainer = data.get("trainer")
+    norm = trainer.get("obs_norm") if isinstance(trainer, dict) else None
     enabled = norm.get("enabled") if isinstance(norm, dict) else None
     want = getattr(algo, "normalize_obs", None)
     if enabled is not None and want is not None and bool(enabled) != bool(want):
