@@ -54,6 +54,9 @@ CASES = (
     Case("vector-env2-steer", "env2", num_envs=4, steps=400, steer=True),
     Case("vector-imazu06-ideal", "imazu06", num_envs=3, steps=300,
          kwargs={"target_ship_obs": 2, "rudder_rate": math.inf, "start_jitter": (0.0, 0.0)}),
+    # the sea and the sensors: a fixed rough sea on every env, and one drawn per episode
+    Case("vector-sea", "env3-current", num_envs=16, steps=300),
+    Case("vector-rough", "random-rough", num_envs=8, steps=300),
 )
 
 
