@@ -2,7 +2,7 @@
 
 Times, in one process and interleaved: the vector env's step at ``--envs`` ships in still
 water (random sticky actions on ``--scenario``), the forcing stage (``SeaForcing.plan``: a
-vortex current, gusty wind and a 12-component sea on every hull, 2 substeps) and the
+vortex current, gusty wind and an 8-component sea on every hull, 2 substeps) and the
 sensing stage
 (``Sensing``: rangefinder noise with dropouts, false returns and a scan delay, pose noise,
 rudder delay) for the same number of ships; prints microseconds per batch decision and

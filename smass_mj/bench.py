@@ -9,7 +9,7 @@
     otherwise do;
 (e) the vector env of (b) at the largest size with the sea and sensors on: the layout of
     ``env1`` in the ``[environment]`` of the built-in ``env3-current`` (a 0.3 U uniform
-    current, a gusty 15 m/s wind, a 12-component 2.5 m sea, rangefinder and pose noise,
+    current, a gusty 15 m/s wind, an 8-component 2.5 m sea, rangefinder and pose noise,
     a scan rate and a rudder delay), against (b) in still water (issue 17's >= 0.8x).
 
 Every measurement runs in a fresh process (so its peak memory is its own) for about
