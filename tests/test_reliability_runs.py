@@ -163,6 +163,27 @@ def test_an_interrupted_run_exits_non_zero(monkeypatch, capsys) -> None:
     assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
 
 
+def test_ctrl_c_while_the_commands_load_exits_130(monkeypatch, capsys) -> None:
+    import smass_mj.cli
+
+    def loading(*args, **kwargs):
+        raise KeyboardInterrupt  # what Ctrl-C does while the command modules import
+
+    monkeypatch.setattr(smass_mj.cli, "build_parser", loading)
+    assert main(["eval", "env1"]) == 130
+    assert capsys.readouterr().err == "smass-mj: interrupted\n"
+
+
+def test_the_command_line_module_loads_nothing_heavy() -> None:
+    """Ctrl-C can only land before main's handler while ``smass_mj.cli`` imports; it
+    imports neither the scenarios nor MuJoCo, torch or numba, so that window is short."""
+    code = ("import sys, smass_mj.cli; print(sorted(m for m in ('smass_mj.scenarios', "
+            "'mujoco', 'torch', 'numba') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
+
+
 def test_steps_are_rounded_up_to_whole_updates_and_said(tmp_path: Path, capsys) -> None:
     run = train(tmp_path, "ppo-gae", 300, FAST_PPO)  # 256 steps per update
     assert steps_of(run) == [256, 512]

@@ -2,9 +2,11 @@
 
 Every command reports bad input as one line on stderr and exits 2; tracebacks are
 reserved for bugs. A run stopped by SIGINT or SIGTERM exits 128 + the signal's number
-(130, 143) after saving what it can. A ``MUJOCO_GL`` that MuJoCo does not know is set
-aside before anything imports MuJoCo (which would refuse to import), so commands that do
-not render work; those that render say what to set (:mod:`smass_mj.render.gl`).
+(130, 143) after saving what it can; Ctrl-C while the commands load exits 130 too
+(this module imports nothing heavy, so only Python's own start-up and gymnasium's import
+come before its handler). A ``MUJOCO_GL`` that MuJoCo does not know is set aside before
+anything imports MuJoCo (which would refuse to import), so commands that do not render
+work; those that render say what to set (:mod:`smass_mj.render.gl`).
 """
 
 from __future__ import annotations
@@ -15,13 +17,14 @@ import sys
 from collections.abc import Sequence
 
 from smass_mj.errors import Interrupted, SmassError
-from smass_mj.render import gl
 
 COMMANDS = ("scenarios", "train", "eval", "render", "plot", "suite", "bench", "reproduce",
             "manoeuvre", "identify", "leaderboard", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from smass_mj.render import gl  # loads the scenarios: not at this module's import
+
     gl.set_aside_unknown_backend()
     parser = argparse.ArgumentParser(
         prog="smass-mj", description="MuJoCo marine simulator and PPO-GAE stack for SMASS.")
@@ -38,8 +41,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("smass-mj: interrupted", file=sys.stderr)
+        return 130
     try:
         return int(args.run(args) or 0)
     except Interrupted as e:
