@@ -47,3 +47,19 @@ def test_emitted_preset_loads_and_keeps_the_nondimensional_figures(tmp_path):
 def test_bundled_kvlcc2_nomoto_preset_loads():
     s = load_ship("kvlcc2-nomoto")
     assert s.model == "nomoto" and s.length_m == 320.0
+
+
+
+def test_a_scenario_names_a_nomoto_preset_file(tmp_path):
+    """``[ship] preset = "kvlcc2-nomoto"`` (docs/scenarios.md) takes the ship of
+    scenarios/ships/nomoto/kvlcc2.toml; the scenario's own keys override it."""
+    from smass_mj.scenarios import load
+
+    path = tmp_path / "k.toml"
+    body = ('name = "k"\n[arena]\nx = [-10.0, 10.0]\ny = [-10.0, 10.0]\n[start]\n'
+            'position = [-6.0, 0.0]\n[[targets]]\nposition = [6.0, 0.0]\n[ship]\n'
+            'preset = "kvlcc2-nomoto"\n')
+    path.write_text(body)
+    assert load(path).ship == load_ship("kvlcc2-nomoto").nomoto
+    path.write_text(body + "T = 5.0\n")
+    assert load(path).ship.T == 5.0 and load(path).ship.K == load_ship("kvlcc2-nomoto").nomoto.K

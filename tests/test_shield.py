@@ -110,6 +110,58 @@ def test_imazu_holding_course_collides_and_the_filter_avoids():
     assert all(r.shield and r.shield_interventions > 0 for r in shielded.records)
 
 
+def _circling_ship(tmp_path, y: float, heading: float, rudder: float, x: float = 0.0):
+    """Own ship from (-4, 0) to (5, 0) past a target ship circling on a fixed rudder."""
+    path = tmp_path / "circling.toml"
+    path.write_text(f"""name = "circling"
+time_limit = 25.0
+[arena]
+x = [-8.0, 8.0]
+y = [-8.0, 8.0]
+[start]
+position = [-4.0, 0.0]
+[[targets]]
+position = [5.0, 0.0]
+[[target_ships]]
+position = [{x}, {y}]
+heading_deg = {heading}
+behaviour = "rudder"
+rudder_deg = {rudder}
+""")
+    return load(path)
+
+
+def _hold_course(scenario, shield: bool):
+    env = ShipEnv(scenario, seed=0, start_jitter=(0.0, 0.0), shield=shield)
+    env.reset(seed=0)
+    while True:
+        _, _, te, tr, info = env.step(2)
+        if te or tr:
+            return info
+
+
+def test_a_turning_target_ship_is_predicted_on_its_arc(tmp_path):
+    """A ship circling to port beside the route: holding course passes it, 0.09 u off.
+    Predicted straight on, it would cross the route ahead; on its arc it does not, so
+    the filter leaves the safe command alone (a turn away would run into its circle)."""
+    sc = _circling_ship(tmp_path, 0.7, 0.0, 25.0)
+    plain, shielded = _hold_course(sc, False), _hold_course(sc, True)
+    assert plain["is_success"] and plain["min_ship_hull_distance"] > 0.08
+    assert shielded["is_success"] and shielded["shield_interventions"] == 0
+
+
+@pytest.mark.parametrize(("x", "y", "heading", "rudder"), [
+    (0.0, 0.7, -90.0, 25.0), (0.0, -0.9, 0.0, -25.0), (-1.0, -0.7, 0.0, -25.0),
+    (-1.0, 0.7, 180.0, -25.0)])
+def test_a_ship_circling_onto_the_route_is_avoided(tmp_path, x, y, heading, rudder):
+    """Holding course runs into a target ship circling across the route; the filter,
+    which predicts the ship on its arc, keeps clear of it."""
+    sc = _circling_ship(tmp_path, y, heading, rudder, x)
+    assert _hold_course(sc, False)["collision"]
+    shielded = _hold_course(sc, True)
+    assert not shielded["collision"] and shielded["shield_interventions"] > 0
+
+
 @pytest.mark.parametrize("action", [2, 0])
 def test_static_obstacles_holding_course_or_hard_port(action):
     """Env1-Env10: where the unfiltered command collides, the filtered one does not."""

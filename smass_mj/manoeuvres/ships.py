@@ -115,8 +115,9 @@ def from_mmg(m: MMGShip, name: str | None = None) -> ManoeuvringShip:
 
 
 def ship_names() -> list[str]:
-    nomoto = sorted(f"{p.stem}-nomoto" for p in NOMOTO_DIR.glob("*.toml"))
-    return list(SHIP_PRESETS) + nomoto + [f"{n}-mmg" for n in mmg_presets()]
+    from smass_mj.scenarios.schema import nomoto_presets
+
+    return list(SHIP_PRESETS) + list(nomoto_presets()) + [f"{n}-mmg" for n in mmg_presets()]
 
 
 def load_ship(name: str) -> ManoeuvringShip:

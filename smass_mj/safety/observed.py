@@ -1,5 +1,6 @@
 """What the safety filter knows of the world: the rangefinder's returns now, as fixed
-surfaces, and the target ships' AIS-like states, as straight tracks.
+surfaces, and the target ships' AIS-like states, as tracks of constant speed and rate of
+turn.
 
 Nothing here reads the scenario: the surfaces come from the beams' ranges (beam j at
 relative bearing b_j clockwise from the bow, from the sensor point at the hull's centre),
@@ -22,8 +23,11 @@ their hull, which is the own ship's.
   the own ship are dropped.
 - Returns within ``tolerance`` of a target ship's hull at its AIS position are that ship:
   the filter follows it by its predicted track instead of as a fixed surface.
-- A target ship's predicted track is its AIS position moved along its velocity, its
-  heading held: (x + vx t, y + vy t, psi).
+- A target ship's predicted track keeps its speed and its rate of turn r (AIS reports
+  both): an arc from its AIS position, its course and heading turning at r, (x + V (sin(c
+  + r t) - sin c) / r, y - V (cos(c + r t) - cos c) / r, psi + r t) for course c and speed
+  V; with r = 0 the straight track (x + vx t, y + vy t, psi). A ship turning now is thus
+  not predicted to run straight on through the water it is turning into.
 
 Frames (docs/conventions.md): world x, y in u; angles in rad, CCW from +x.
 """
@@ -37,27 +41,43 @@ from numba import njit
 
 from smass_mj.safety.hulls import point_segment, point_to_hull
 
-AIS_SIZE = 5  # x, y, psi, vx, vy
+AIS_SIZE = 6  # x, y, psi, vx, vy, rate of turn
 
 
 @njit(cache=True)
 def ais_tracks(i: int, qpos: np.ndarray, qvel: np.ndarray, active: np.ndarray, x: float,
                y: float, horizon: float, reach: float, out: np.ndarray) -> int:
-    """Env i's active target ships whose straight track over ``horizon`` (s) passes within
-    ``reach`` (u) of the own ship at (x, y), as rows (x, y, psi, vx, vy) of ``out``;
+    """Env i's active target ships whose predicted track over ``horizon`` (s) may pass
+    within ``reach`` (u) of the own ship at (x, y), as rows (x, y, psi, vx, vy, r) of
+    ``out`` (a turning ship's arc is within its speed x ``horizon`` of where it is);
     returns their count."""
     n = 0
     for k in range(active.shape[1]):
         if not active[i, k]:
             continue
         tx, ty = qpos[i, k + 1, 0], qpos[i, k + 1, 1]
-        vx, vy = qvel[i, k + 1, 0], qvel[i, k + 1, 1]
-        if point_segment(x, y, tx, ty, tx + vx * horizon, ty + vy * horizon) > reach:
+        vx, vy, r = qvel[i, k + 1, 0], qvel[i, k + 1, 1], qvel[i, k + 1, 2]
+        if r == 0.0:
+            if point_segment(x, y, tx, ty, tx + vx * horizon, ty + vy * horizon) > reach:
+                continue
+        elif math.hypot(tx - x, ty - y) > reach + math.hypot(vx, vy) * horizon:
             continue
         out[n, 0], out[n, 1], out[n, 2] = tx, ty, qpos[i, k + 1, 2]
-        out[n, 3], out[n, 4] = vx, vy
+        out[n, 3], out[n, 4], out[n, 5] = vx, vy, r
         n += 1
     return n
+
+
+@njit(cache=True)
+def ais_pose(ais: np.ndarray, k: int, t: float) -> tuple[float, float, float]:
+    """Target ship k's predicted (x, y, psi) at time t (s) from its row of
+    :func:`ais_tracks`: the arc of its speed and rate of turn, straight without a turn."""
+    x, y, psi, vx, vy, r = ais[k, 0], ais[k, 1], ais[k, 2], ais[k, 3], ais[k, 4], ais[k, 5]
+    if abs(r) * t < 1e-6:  # straight (the arc's offset from it is below 1e-6 V t)
+        return x + vx * t, y + vy * t, psi + r * t
+    c, speed = math.atan2(vy, vx), math.hypot(vx, vy)
+    return (x + speed * (math.sin(c + r * t) - math.sin(c)) / r,
+            y - speed * (math.cos(c + r * t) - math.cos(c)) / r, psi + r * t)
 
 
 @njit(cache=True)
@@ -182,4 +202,4 @@ def surfaces(x: float, y: float, psi: float, ranges: np.ndarray, beam_cos: np.nd
     return n
 
 
-__all__ = ["AIS_SIZE", "ais_tracks", "surfaces"]
+__all__ = ["AIS_SIZE", "ais_pose", "ais_tracks", "surfaces"]

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from smass_mj.safety.hulls import axis_ends, point_segment, segment_segment
-from smass_mj.safety.observed import AIS_SIZE, ais_tracks, surfaces
+from smass_mj.safety.observed import AIS_SIZE, ais_pose, ais_tracks, surfaces
 from smass_mj.safety.tracks import PSI, STATE_SIZE, X, Y, advance, own_state_in_water
 
 KEPT, REPLACED, NO_SAFE = 0, 1, 2  # flags of a decision (NO_SAFE may be set with REPLACED)
@@ -69,12 +69,12 @@ def _ship_clearance(s: np.ndarray, t: float, ais: np.ndarray, n_ais: int,
     ax, ay, bx, by = axis_ends(s[X], s[Y], s[PSI], half)
     low = math.inf
     for k in range(n_ais):
-        tx, ty = ais[k, 0] + ais[k, 3] * t, ais[k, 1] + ais[k, 4] * t
+        tx, ty, tpsi = ais_pose(ais, k, t)
         d = math.hypot(tx - s[X], ty - s[Y])
         if d > near:
             low = min(low, d - 2.0 * (half + radius))
         else:
-            cx, cy, dx, dy = axis_ends(tx, ty, ais[k, 2], half)
+            cx, cy, dx, dy = axis_ends(tx, ty, tpsi, half)
             low = min(low, segment_segment(ax, ay, bx, by, cx, cy, dx, dy) - 2.0 * radius)
     return low
 

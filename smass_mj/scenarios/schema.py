@@ -30,6 +30,7 @@ from smass_mj.params import (
     field_names,
     with_overrides,
 )
+from smass_mj.paths import SCENARIOS_DIR
 from smass_mj.scenarios import limits as lim
 from smass_mj.scenarios.environment import parse_environment
 from smass_mj.scenarios.mmg_ship import parse_mmg_ship
@@ -231,12 +232,29 @@ _SHIP_DEG = {"rudder_limit": "rudder_limit_deg", "rudder_rate": "rudder_rate_deg
 SHIP_MODELS = ("nomoto", "mmg")
 
 
+def nomoto_presets() -> tuple[str, ...]:
+    """The Nomoto presets as data, ``scenarios/ships/nomoto/NAME.toml``, as ``NAME-nomoto``
+    (:mod:`smass_mj.manoeuvres.ships`)."""
+    return tuple(sorted(f"{f.stem}-nomoto" for f in (SCENARIOS_DIR / "ships" / "nomoto")
+                        .glob("*.toml")))
+
+
+def _preset(name: str) -> ShipParams:
+    if name in SHIP_PRESETS:
+        return SHIP_PRESETS[name]
+    from smass_mj.manoeuvres.ships import load_ship  # a data file: read only when named
+
+    ship = load_ship(name).nomoto
+    assert ship is not None
+    return ship
+
+
 def parse_ship(r: Reader, base: ShipParams | None = None) -> ShipParams:
     if r.string("model", "nomoto", SHIP_MODELS) == "mmg":  # an MMG hull (mmg_ship.py)
         return parse_mmg_ship(r)
-    preset = r.string("preset", "smass", tuple(SHIP_PRESETS))
+    preset = r.string("preset", "smass", tuple(SHIP_PRESETS) + nomoto_presets())
     return parse_params(r, ShipParams, base if base is not None and not r.has("preset")
-                        else SHIP_PRESETS[preset], _SHIP_DEG)
+                        else _preset(preset), _SHIP_DEG)
 
 
 def parse_obstacle(r: Reader) -> Obstacle:
