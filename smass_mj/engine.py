@@ -47,7 +47,7 @@ from smass_mj.stages.safety import SafetyGeometry, begin_safety, safety
 from smass_mj.stages.sea import SeaStages
 from smass_mj.stages.sensing import sense
 from smass_mj.stages.shield import Shield, shield
-from smass_mj.stages.stability import Stability
+from smass_mj.stages.stability import SPEED_TOLERANCE, Stability
 from smass_mj.stages.termination import terminate
 from smass_mj.state import (
     Buffers,
@@ -129,7 +129,8 @@ class Engine:
             self.params, self.mix.arena_bounds())
         self._scales = observation.scales(self.params)
         self._scene: _Scene | None = None  # made by the first scene() call
-        self.stability = Stability(n, self.backend.warning_counts, self.backend.warning_info)
+        self.stability = Stability(n, self.backend.warning_counts, self.backend.warning_info,
+                                   SPEED_TOLERANCE * ship.length / (2.0 * o.timestep))
         # current, wind, waves, sensor noise and delays; None in still water
         self.sea = SeaStages.make(self.mix.sources, self.state, self.params)
         self.reset(np.arange(n))
@@ -158,7 +159,7 @@ class Engine:
         if self.sea is not None:  # what the policy measures; the rest reads the truth
             self.sea.measure(s, p)
         obs = self.observe()
-        self.stability.check(obs, rewards, s.episode.time, truncated)  # failed: truncated
+        self.stability.check(obs, rewards, s.episode.time, truncated, s.hulls.qvel)
         return obs, rewards, terminated, truncated
 
     @property

@@ -33,6 +33,9 @@ from smass_mj.planning import shortest_path
 from smass_mj.scenarios import Scenario, ScenarioSource
 
 OUTCOMES = ("success", "collision", "time limit", "max steps", "error")
+# what an errored episode's record keeps (its metrics are None): who, when and the outcome
+ERROR_KEEPS = frozenset({"scenario", "episode", "seed", "policy", "success", "collision",
+                         "timeout", "time", "steps", "targets_reached", "targets", "shield"})
 COMPLIANCE_THRESHOLD = 0.8  # compliant fraction of encounter decisions for a compliant episode
 
 
@@ -397,13 +400,14 @@ class EpisodeRecord:
             "steps": self.steps, "targets_reached": self.targets_reached,
             "targets": self.targets,
         }
-        if self.error:
-            d["error"] = self.error
         if self.target_ships:
             d.update(colregs_compliant=self.colregs_compliant,
                      colregs_fraction=self.colregs_fraction,
                      encounter_steps=self.encounter_steps)
         d.update(self.safety_dict())
+        if self.error:  # the metrics of a simulation that blew up mean nothing
+            d.update({k: None for k in d if k not in ERROR_KEEPS})
+            d["error"] = self.error
         return {k: json_number(v) for k, v in d.items()}
 
     def safety_dict(self) -> dict[str, Any]:

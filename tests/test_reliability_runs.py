@@ -52,6 +52,47 @@ def test_a_non_finite_observation_is_an_error() -> None:
     assert truncated.tolist() == [False, True] and "not finite" in engine.failure(1)
 
 
+WINDY = """name = "windy"
+[arena]
+x = [-5.0, 5.0]
+y = [-3.0, 3.0]
+[start]
+position = [-4.0, 0.0]
+[[targets]]
+position = [4.0, 0.0]
+[[obstacles]]
+type = "box"
+center = [0.0, 0.0]
+half_size = [0.3, 0.3]
+[environment.wind]
+speed = %s
+direction_deg = 90.0
+[environment.hull]
+displacement = %s
+"""
+
+
+def test_a_hull_the_wind_drives_too_fast_for_contacts_is_an_error(tmp_path: Path) -> None:
+    """Wind on a light hull, each value within its bound, drives the hull faster than
+    contacts allow: the episode ends as an error naming the speed, not through the walls;
+    a ship hull in the same wind sails on."""
+    from smass_mj.scenarios import load
+
+    path = tmp_path / "windy.toml"
+    path.write_text(WINDY % (100.0, 1.0))
+    engine = Engine(load(path), 2, seed=0)
+    bound = 1.1 * engine.ship.length / (2 * engine.options.timestep)
+    _, _, _, truncated = engine.step(np.full(2, 2))
+    assert truncated.all() and engine.failed.all()
+    assert "moved over the ground at" in engine.failure(0) and f"{bound:.3g} u/s" in \
+        engine.failure(0)
+    path.write_text(WINDY % (30.0, 5000.0))  # a 5000 t hull in a gale
+    engine = Engine(load(path), 2, seed=0)
+    for _ in range(50):
+        engine.step(np.full(2, 2))
+    assert not engine.failed.any()
+
+
 def test_the_gymnasium_faces_raise_a_simulation_error() -> None:
     from smass_mj.envs import ShipEnv, make_vec
 
@@ -103,6 +144,16 @@ def test_the_report_names_the_episode_that_failed(tmp_path: Path, capsys, monkey
     assert [e["episode"] for e in report["summary"]["errors"]] == [1]
     runs = report["scenarios"][0]["runs"]
     assert not runs[1]["timeout"] and not runs[1]["collision"] and "QVEL" in runs[1]["error"]
+    # the failed episode's metrics are None and stay out of every aggregate
+    assert runs[1]["min_clearance"] is None and runs[1]["return"] is None
+    assert runs[1]["path_length"] is None and runs[1]["time_inside_s1"] is None
+    good = [runs[0], runs[2]]
+    total = report["summary"]
+    assert total["min_clearance"] == min(r["min_clearance"] for r in good)
+    assert total["mean_return"] == pytest.approx(sum(r["return"] for r in good) / 2)
+    assert report["scenarios"][0]["min_clearance"] == total["min_clearance"]
+    assert total["min_clearance_median"] == pytest.approx(
+        sum(r["min_clearance"] for r in good) / 2)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json"]
 
 

@@ -159,9 +159,16 @@ METRICS: tuple[tuple[str, str, str, int, Callable[[list[EpisodeRecord]], float]]
 )
 
 
+OUTCOME_RATES = ("success_rate", "collision_rate", "timeout_rate")  # over every episode
+
+
 def score(records: list[EpisodeRecord]) -> dict[str, float]:
-    """The :data:`METRICS` of one (suite, policy)'s episodes."""
-    return {key: get(records) for key, _, _, _, get in METRICS}
+    """The :data:`METRICS` of one (suite, policy)'s episodes: the outcome rates over all
+    of them, the other metrics over those whose simulation did not fail (an error's
+    metrics mean nothing)."""
+    valid = [r for r in records if not r.error]
+    return {key: get(records if key in OUTCOME_RATES else valid)
+            for key, _, _, _, get in METRICS}
 
 
 def available(policies: Sequence[str]) -> tuple[list[str], list[str]]:

@@ -196,6 +196,7 @@ def scenario_summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
     """
     first = records[0]
     wins = [r for r in records if r.success]
+    valid = [r for r in records if not r.error]  # the metrics' episodes
     d: dict[str, Any] = {"scenario": first.scenario, "policy": first.policy,
                          "episodes": len(records)}
     if len(records) == 1:
@@ -208,26 +209,29 @@ def scenario_summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
              path_length=_mean([r.path_length for r in wins]),
              shortest_path=first.shortest_path,
              path_length_ratio=_mean([r.path_length_ratio for r in wins]),
-             min_clearance=min(r.min_clearance for r in records),
-             rudder_activity=_mean([r.rudder_activity for r in records]),
-             **{"return": _mean([r.episode_return for r in records])})
+             min_clearance=_min([r.min_clearance for r in valid]),
+             rudder_activity=_mean([r.rudder_activity for r in valid]),
+             **{"return": _mean([r.episode_return for r in valid])})
     if first.target_ships:
         if len(records) == 1:
-            d["colregs_compliant"] = first.colregs_compliant
+            d["colregs_compliant"] = first.colregs_compliant if valid else None
         else:
-            d["colregs_compliance_rate"] = _rate(bool(r.colregs_compliant) for r in records)
-        d["colregs_fraction"] = _mean([r.colregs_fraction for r in records])
-    errors = [r for r in records if r.error]
-    if errors:  # simulations that blew up: neither a collision nor a timeout
-        d["error_rate"] = len(errors) / len(records)
-    d.update(safety_summary(records))
+            d["colregs_compliance_rate"] = _rate(bool(r.colregs_compliant) for r in valid)
+        d["colregs_fraction"] = _mean([r.colregs_fraction for r in valid])
+    if len(valid) < len(records):  # simulations that blew up: neither a collision nor a
+        d["error_rate"] = 1.0 - len(valid) / len(records)  # timeout, nor in the metrics
+    d.update(safety_summary(valid))
     d["runs"] = [r.as_dict() for r in records]
     return {k: json_number(v) for k, v in d.items()}
 
 
 def _rate(flags: Any) -> float:
     values = list(flags)
-    return sum(values) / len(values)
+    return sum(values) / len(values) if values else math.nan
+
+
+def _min(values: Sequence[float]) -> float:
+    return min(values) if values else math.nan
 
 
 def summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
@@ -236,7 +240,8 @@ def summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
     mean rudder activity, return and length (decisions), and the COLREGs compliance rate
     over encounter episodes."""
     wins = [r for r in records if r.success]
-    encounters = [r for r in records if r.target_ships]
+    valid = [r for r in records if not r.error]  # the metrics' episodes
+    encounters = [r for r in valid if r.target_ships]
     d = {
         "scenarios": len({r.scenario for r in records}),
         "episodes": len(records),
@@ -246,14 +251,14 @@ def summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         "mean_time_to_goal": _mean([r.time for r in wins]),
         "mean_path_length": _mean([r.path_length for r in wins]),
         "mean_path_length_ratio": _mean([r.path_length_ratio for r in wins]),
-        "min_clearance": min(r.min_clearance for r in records),
-        "mean_min_clearance": _mean([r.min_clearance for r in records]),
-        "mean_rudder_activity": _mean([r.rudder_activity for r in records]),
-        "mean_return": _mean([r.episode_return for r in records]),
+        "min_clearance": _min([r.min_clearance for r in valid]),
+        "mean_min_clearance": _mean([r.min_clearance for r in valid]),
+        "mean_rudder_activity": _mean([r.rudder_activity for r in valid]),
+        "mean_return": _mean([r.episode_return for r in valid]),
         "mean_length": _mean([float(r.steps) for r in records]),
         "colregs_compliance_rate": (_rate(bool(r.colregs_compliant) for r in encounters)
                                     if encounters else math.nan),
-        **safety_summary(records),
+        **safety_summary(valid),
     }
     errors = [r for r in records if r.error]
     if errors:  # named, since their metrics mean nothing
@@ -312,7 +317,7 @@ def safety_summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
                  mean_ship_domain_time=_mean([r.ship_domain_time for r in ships]),
                  min_domain_ratio=min(r.min_domain_ratio for r in ships))
     steps = sum(r.steps for r in records)
-    d.update(shield=all(r.shield for r in records),
+    d.update(shield=bool(records) and all(r.shield for r in records),
              shield_interventions=sum(r.shield_interventions for r in records),
              mean_shield_interventions=_mean([float(r.shield_interventions) for r in records]),
              shield_intervention_rate=(sum(r.shield_interventions for r in records) / steps
