@@ -35,7 +35,7 @@ from smass_mj.options import (
 from smass_mj.params import SensorParams, ShipParams
 from smass_mj.safety.params import load_safety
 from smass_mj.scenarios import Scenario, ScenarioSource
-from smass_mj.scenarios.limits import check_ship
+from smass_mj.scenarios.limits import MAX_ADVANCE_PER_STEP, check_ship
 from smass_mj.stages import observation
 from smass_mj.stages.command import command
 from smass_mj.stages.encounters import encounters
@@ -130,7 +130,8 @@ class Engine:
         self._scales = observation.scales(self.params)
         self._scene: _Scene | None = None  # made by the first scene() call
         self.stability = Stability(n, self.backend.warning_counts, self.backend.warning_info,
-                                   SPEED_TOLERANCE * ship.length / (2.0 * o.timestep))
+                                   SPEED_TOLERANCE * MAX_ADVANCE_PER_STEP * ship.length
+                                   / o.timestep)
         # current, wind, waves, sensor noise and delays; None in still water
         self.sea = SeaStages.make(self.mix.sources, self.state, self.params)
         self.reset(np.arange(n))

@@ -113,6 +113,8 @@ def test_wind_vessel_table_holds_blendermanns_destroyer_default() -> None:
      "x.toml: environment.wind.speed: must be finite"),
     ("[environment.waves]\nsignificant_height = 1.0\npeak_period = 0",
      "x.toml: environment.waves.peak_period: must be positive, got 0"),
+    ('[environment.current]\ntype = "channel"\nspeed = 0.1\nexponent = 0.5',
+     "x.toml: environment.current.exponent: must be at least 1, got 0.5"),
     ('[environment.current]\ntype = "grid"\nu = [[0.1, 0.2], [0.1]]\nv = [[0.0, 0.0], [0.0, 0.0]]',
      "x.toml: environment.current.u[1]: expected a row of at least 2 numbers"),
     ('[environment.current]\ntype = "grid"\nu = [[0.1, 0.2, 0.3], [0.1, 0.2]]\n'
@@ -206,6 +208,8 @@ def test_loading_a_bad_environment_is_one_line_naming_file_and_field(tmp_path: P
      "x.toml: environment.waves.peak_period.lo: must be positive, got 0"),
     ("[environment.wind]\nspeed = [1.0, 2.0, 3.0]",
      "x.toml: environment.wind.speed: expected a number or a range [lo, hi]"),
+    ('[environment.current]\ntype = "channel"\nspeed = 0.1\nexponent = [0.5, 2.0]',
+     "x.toml: environment.current.exponent.lo: must be at least 1, got 0.5"),
 ])
 def test_bad_ranges_are_one_line_naming_the_field(text: str, message: str) -> None:
     with pytest.raises(ScenarioError) as err:
@@ -257,3 +261,17 @@ def test_course_obs_gives_the_target_bearing_from_the_course_over_ground():
                                atol=1e-5)
     # a set to starboard puts the target further to port of the track than of the bow
     assert (obs[-2] < obs[nb + 4]) == (sway > 0)
+
+
+def test_a_channel_profile_below_exponent_1_built_in_python_is_refused() -> None:
+    """p < 1 makes the profile's shear infinite on the axis (a hull there blew up)."""
+    from dataclasses import replace
+
+    from smass_mj.engine import Engine
+    from smass_mj.scenarios import load
+
+    sc = load("env1")
+    current = replace(sc.environment.current, kind="channel", speed=0.1, exponent=0.5)
+    bad = replace(sc, environment=replace(sc.environment, current=current))
+    with pytest.raises(ScenarioError, match="exponent: must be at least 1"):
+        Engine(bad, 1)

@@ -92,6 +92,11 @@ class EnvironmentRanges:
             top.setdefault(table, {})[name] = hi
         current = replace(self.base.current, **top.get("current", {}))
         lim.check_ground_speed(source, "environment.current", current.peak_speed, ship)
+        if current.kind == "channel":
+            lowest = min([self.base.current.exponent] + [lo for table, name, lo, _ in
+                                                         self.ranges if (table, name) ==
+                                                         ("current", "exponent")])
+            lim.check_channel_exponent(source, "environment.current.exponent", lowest)
 
 
 class _Table:
@@ -198,7 +203,8 @@ def _current(t: _Table) -> CurrentParams:
     return CurrentParams(speed=speed, direction=direction,
                          center=r.point("center", (0.0, 0.0)),
                          half_width=t.number("half_width", 1.0, positive=True),
-                         exponent=t.number("exponent", 2.0, positive=True), **common)
+                         exponent=t.number("exponent", 2.0,
+                                           at_least=lim.MIN_CHANNEL_EXPONENT), **common)
 
 
 @functools.cache

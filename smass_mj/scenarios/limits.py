@@ -37,7 +37,8 @@ Why the numerical ones are where they are:
   (:data:`OBSTACLE_TOP`).
 * The sea (``[environment]``): the own ship's speed plus the current's peak speed at most
   half a hull length per physics step, as the ship's own speed (a current of 10 u/s
-  carried a hull through a 0.1 u wall between two steps). Wind to 100 m/s and a
+  carried a hull through a 0.1 u wall between two steps); a channel profile's exponent
+  at least 1 (below, its shear is infinite on the axis). Wind to 100 m/s and a
   significant wave height to 20 m: beyond hurricane force (32.7 m/s, Beaufort 12) and the
   largest significant height a buoy has measured (19 m, WMO 2016), and they keep the
   forces finite. Delays (rudder, scan) at most 60 s: each is a buffer of delay / 0.2 s
@@ -160,6 +161,17 @@ def check_speed(source: str, field: str, speed: float, ship: ShipParams,
     within(source, field, speed, low, MAX_ADVANCE_PER_STEP * ship.length / timestep, "u/s",
            f"{slowest}at most half a hull length per {timestep:g} s physics step, so "
            "contacts are not skipped")
+
+
+MIN_CHANNEL_EXPONENT = 1.0
+
+
+def check_channel_exponent(source: str, field: str, exponent: float) -> None:
+    """Refuse a channel profile V (1 - |d / w|^p) with p below 1: its shear, and so the
+    water's rotation, is infinite on the axis (a hull there spun up without bound)."""
+    if exponent < MIN_CHANNEL_EXPONENT:
+        fail(source, field, f"must be at least {MIN_CHANNEL_EXPONENT:g} (below, the "
+             f"profile's shear is infinite on the channel's axis), got {exponent:g}")
 
 
 def check_ground_speed(source: str, field: str, current_peak: float, ship: ShipParams,

@@ -167,8 +167,10 @@ class Scenario:
             lim.within(src, "start.heading_deg", math.degrees(self.start_heading),
                        -lim.MAX_HEADING_DEG, lim.MAX_HEADING_DEG, "deg", "one turn either way")
         lim.check_params(self.ship, self.sensor, self.reward, src)
-        lim.check_ground_speed(src, "environment.current", self.environment.current.peak_speed,
-                               self.ship)
+        current = self.environment.current
+        lim.check_ground_speed(src, "environment.current", current.peak_speed, self.ship)
+        if current.kind == "channel":
+            lim.check_channel_exponent(src, "environment.current.exponent", current.exponent)
 
     def sample(self, rng: Any = None) -> Scenario:  # noqa: ARG002 - same API as generators
         """A fixed scenario samples itself (generators draw a new layout)."""
