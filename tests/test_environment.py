@@ -210,6 +210,8 @@ def test_loading_a_bad_environment_is_one_line_naming_file_and_field(tmp_path: P
      "x.toml: environment.wind.speed: expected a number or a range [lo, hi]"),
     ('[environment.current]\ntype = "channel"\nspeed = 0.1\nexponent = [0.5, 2.0]',
      "x.toml: environment.current.exponent.lo: must be at least 1, got 0.5"),
+    ("[environment.hull]\nlength = [100.0, 10000.0]\nlateral_centroid = [-2000.0, 0.0]",
+     "x.toml: environment.hull.lateral_centroid.lo: must be at least -50, got -2000"),
 ])
 def test_bad_ranges_are_one_line_naming_the_field(text: str, message: str) -> None:
     with pytest.raises(ScenarioError) as err:

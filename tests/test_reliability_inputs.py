@@ -241,6 +241,18 @@ def test_error_texts_name_the_field(tmp_path: Path, capsys) -> None:
     assert "--seed" in err and "--eval-episodes" not in err
 
 
+def test_two_target_ships_of_one_name_are_refused(tmp_path: Path, capsys) -> None:
+    """The infos and reports key target ships by name: one would vanish from them."""
+    from smass_mj.scenarios import load
+
+    imazu = (Path(str(load("imazu06").source))).read_text()
+    assert imazu.count('name = "TS02"') == 1
+    dup = tmp_path / "dup.toml"
+    dup.write_text(imazu.replace('name = "TS02"', 'name = "TS01"'))
+    err = one_line_exit_2(["scenarios", "check", str(dup)], capsys)
+    assert "target_ships[1].name: 'TS01' is target_ships[0]'s name too" in err
+
+
 def test_a_pickled_checkpoint_is_refused_in_the_projects_words(tmp_path: Path) -> None:
     import torch
 
@@ -317,3 +329,12 @@ def test_a_generator_with_a_hostile_name_is_refused_at_load(tmp_path):
         path.write_text('name = "../evil"\n' + table)
         with pytest.raises(ScenarioError, match="name: must not contain '/'"):
             load(path)
+
+
+def test_two_files_of_one_scenario_name_are_named_apart(tmp_path: Path, capsys) -> None:
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "s.toml").write_text(SCENARIO.format(name='"same"'))
+    err = one_line_exit_2(["eval", str(tmp_path / "a" / "s.toml"),
+                           str(tmp_path / "b" / "s.toml"), "--episodes", "1"], capsys)
+    assert "two scenarios are named 'same'" in err and "a/s.toml" in err

@@ -132,6 +132,11 @@ def plan(scenarios: Sequence[Scenario], policy: str | Path | Actor | None,
                          "max_envs >= 1")
     names = [sc.name for sc in scenarios]
     twice = sorted({n for n in names if names.count(n) > 1})
+    for name in twice:  # a report keys its rows, and each episode its seed, by name
+        sources = list(dict.fromkeys(sc.source for sc in scenarios if sc.name == name))
+        if len(sources) > 1:
+            raise ValueError(f"two scenarios are named {name!r} ({', '.join(sources)}): "
+                             "reports and episode seeds go by name; give each its own")
     if twice:
         raise ValueError(f"scenario listed more than once: {', '.join(twice)}")
     actors: dict[str, Actor] = {}

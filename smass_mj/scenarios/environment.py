@@ -334,7 +334,9 @@ def _hull(t: _Table) -> HullParams:
               "lateral_area": lim.HULL_AREA_M2}
     values = {k: t.number(k, getattr(d, k), positive=True, at_least=bounds[k][0],
                           at_most=bounds[k][1]) for k in positive}
-    half = values["length"] / 2
+    # within half the shortest hull a generator's ranges may draw
+    half = min([values["length"]] + [lo for table, name, lo, _ in t.ranges
+                                     if (table, name) == (t.name, "length")]) / 2
     return HullParams(**values, lateral_centroid=t.number(
         "lateral_centroid", 0.0, at_least=-half, at_most=half))
 

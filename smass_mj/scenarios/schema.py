@@ -93,8 +93,14 @@ class Scenario:
 
     def __post_init__(self) -> None:
         check_name(self.source, "name", self.name)
+        seen: dict[str, int] = {}
         for k, ts in enumerate(self.target_ships):
             check_name(self.source, f"target_ships[{k}].name", ts.name)
+            if ts.name in seen:  # the reports and the infos key the ships by name
+                raise ScenarioError(f"{self.source}: target_ships[{k}].name: {ts.name!r} "
+                                    f"is target_ships[{seen[ts.name]}]'s name too; each "
+                                    "target ship needs a name of its own")
+            seen[ts.name] = k
 
     @property
     def heading0(self) -> float:
