@@ -40,7 +40,7 @@ from smass_mj.stages import observation
 from smass_mj.stages.command import command
 from smass_mj.stages.encounters import encounters
 from smass_mj.stages.params import StepParams
-from smass_mj.stages.physics import final_contacts, physics
+from smass_mj.stages.physics import final_contacts, physics, swept_ship_contacts
 from smass_mj.stages.progress import begin_targets, progress
 from smass_mj.stages.reward import TERMS, reward
 from smass_mj.stages.safety import SafetyGeometry, begin_safety, safety
@@ -151,6 +151,8 @@ class Engine:
         command(s, p, actions)
         physics(s, p, self.backend, self.sea)
         final_contacts(s, p, self.backend)
+        if p.ships:
+            swept_ship_contacts(s, self.safety.half, self.safety.radius)
         sense(s, p, self.backend)
         progress(s, p)
         safety(s, p, self.safety)
@@ -308,4 +310,4 @@ def _allocate(backend: Backend, n: int, k: int, targets: int, beams: int, subste
         episode=Episode.allocate(n, terms=len(TERMS)),
         ships=TargetShips.allocate((n, k), waypoints=MAX_WAYPOINTS),
         encounters=Encounters.allocate((n, k)), judgement=Judgement.allocate(n),
-        buffers=Buffers.allocate(n, substeps, nv, beams))
+        buffers=Buffers.allocate(n, substeps, nv, beams, k + 1))

@@ -384,6 +384,7 @@ class Buffers:
             contacts, for force stages that step substep by substep (MMG hulls).
         ray_pnt, ray_vec: (N, B, 3) beam origins and unit directions.
         rows: (N,) the env ids 0 .. N-1.
+        start_qpos: (N, H, 3) the hulls' poses at the decision's start.
     """
 
     plan: np.ndarray
@@ -393,12 +394,15 @@ class Buffers:
     rows: np.ndarray
     substep_plan: np.ndarray
     substep_contacts: np.ndarray
+    start_qpos: np.ndarray
 
     @classmethod
-    def allocate(cls, n: int, substeps: int, nv: int, beams: int) -> Buffers:
+    def allocate(cls, n: int, substeps: int, nv: int, beams: int, hulls: int = 1
+                 ) -> Buffers:
         return cls(np.zeros((n, substeps, nv)), np.zeros((n, substeps), dtype=np.int32),
                    np.zeros((n, beams, 3)), np.zeros((n, beams, 3)), np.arange(n),
-                   np.zeros((n, 1, nv)), np.zeros((n, 1), dtype=np.int32))
+                   np.zeros((n, 1, nv)), np.zeros((n, 1), dtype=np.int32),
+                   np.zeros((n, hulls, 3)))
 
 
 @dataclass(frozen=True)

@@ -83,3 +83,56 @@ def test_a_target_clear_of_the_wall_is_still_a_success(tmp_path):
     info, term, touching = _run_single(_write(tmp_path, target_x=-3.0, target_y=0.0))
     assert not touching
     assert term and info["is_success"] and not info["collision"]
+
+
+CROSSING = """name = "crossing"
+time_limit = 7.0
+[arena]
+x = [-12.0, 12.0]
+y = [-12.0, 12.0]
+[start]
+position = [-3.0, 0.0]
+[[targets]]
+position = [10.0, 0.0]
+[ship]
+speed = 1.0
+[[target_ships]]
+position = [{x}, {y}]
+heading_deg = 135.0
+speed = 1.0
+"""
+
+
+def test_fast_ships_crossing_between_physics_steps_collide(tmp_path: Path) -> None:
+    """Own ship and a target ship at 1 u/s crossing at 135 deg (closing at 1.85 u/s), 49
+    timings: every crossing whose hull capsules overlap along their straight tracks is a
+    collision, also those that overlap only between two physics steps' poses
+    (smass_mj.stages.physics.swept_ship_contacts), and none whose hulls stay apart."""
+    import math
+
+    from smass_mj.engine import Engine
+    from smass_mj.options import engine_options
+    from smass_mj.safety.hulls import capsule, hull_to_hull
+    from smass_mj.scenarios import load
+
+    a = math.radians(135.0)
+    wrong = []
+    for offset in np.linspace(-0.6, 0.6, 49):
+        x, y = -(3.0 + offset) * math.cos(a), -(3.0 + offset) * math.sin(a)
+        path = tmp_path / "crossing.toml"
+        path.write_text(CROSSING.format(x=x, y=y))
+        sc = load(path)
+        engine = Engine(sc, 1, options=engine_options(start_jitter=(0.0, 0.0)), seed=0)
+        collided = False
+        for _ in range(35):
+            _, _, terminated, truncated = engine.step(np.array([2]))
+            collided = collided or bool(engine.state.episode.collision[0])
+            if terminated[0] or truncated[0]:
+                break
+        half, radius = capsule(sc.ship.length, sc.ship.beam)
+        closest = min(hull_to_hull(-3.0 + t, 0.0, 0.0, x + t * math.cos(a),
+                                   y + t * math.sin(a), a, half, radius)
+                      for t in np.arange(0.0, 7.0, 1e-3))
+        if collided != (closest < 0.0):
+            wrong.append((round(float(offset), 3), round(closest, 4), collided))
+    assert not wrong
