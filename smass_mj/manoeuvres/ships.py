@@ -25,10 +25,11 @@ from smass_mj.mmg.coefficients import MMG_DIR, MMGShip, load_mmg, mmg_presets
 from smass_mj.mmg.hull import nomoto_fit, world_ship
 from smass_mj.params import SHIP_PRESETS, ShipParams
 from smass_mj.paths import SCENARIOS_DIR
+from smass_mj.scenarios.schema import NOMOTO_SHIPS_DIR, nomoto_presets
 
 SHIPS_DIR = SCENARIOS_DIR / "ships"
 FULL_SCALE_FILE = SHIPS_DIR / "full-scale.toml"
-NOMOTO_DIR = SHIPS_DIR / "nomoto"
+NOMOTO_DIR = NOMOTO_SHIPS_DIR
 
 
 @dataclass(frozen=True)
@@ -115,8 +116,6 @@ def from_mmg(m: MMGShip, name: str | None = None) -> ManoeuvringShip:
 
 
 def ship_names() -> list[str]:
-    from smass_mj.scenarios.schema import nomoto_presets
-
     return list(SHIP_PRESETS) + list(nomoto_presets()) + [f"{n}-mmg" for n in mmg_presets()]
 
 

@@ -36,6 +36,7 @@ from smass_mj.scenarios.environment import parse_environment
 from smass_mj.scenarios.mmg_ship import parse_mmg_ship
 from smass_mj.scenarios.reader import Reader
 from smass_mj.sea.params import Environment
+from smass_mj.tomlfile import read_toml
 
 
 @dataclass(frozen=True)
@@ -240,21 +241,25 @@ _SHIP_DEG = {"rudder_limit": "rudder_limit_deg", "rudder_rate": "rudder_rate_deg
 SHIP_MODELS = ("nomoto", "mmg")
 
 
+NOMOTO_SHIPS_DIR = SCENARIOS_DIR / "ships" / "nomoto"
+
+
 def nomoto_presets() -> tuple[str, ...]:
     """The Nomoto presets as data, ``scenarios/ships/nomoto/NAME.toml``, as ``NAME-nomoto``
-    (:mod:`smass_mj.manoeuvres.ships`)."""
-    return tuple(sorted(f"{f.stem}-nomoto" for f in (SCENARIOS_DIR / "ships" / "nomoto")
-                        .glob("*.toml")))
+    (:mod:`smass_mj.manoeuvres.ships` reads their full scale too)."""
+    return tuple(sorted(f"{f.stem}-nomoto" for f in NOMOTO_SHIPS_DIR.glob("*.toml")))
 
 
 def _preset(name: str) -> ShipParams:
+    """A built-in preset, or the ``[ship]`` table of a Nomoto preset file (read when
+    named)."""
     if name in SHIP_PRESETS:
         return SHIP_PRESETS[name]
-    from smass_mj.manoeuvres.ships import load_ship  # a data file: read only when named
-
-    ship = load_ship(name).nomoto
-    assert ship is not None
-    return ship
+    path = NOMOTO_SHIPS_DIR / f"{name.removesuffix('-nomoto')}.toml"
+    data = read_toml(path, ScenarioError)
+    if not isinstance(data.get("ship"), dict):
+        raise ScenarioError(f"{path}: ship: missing")
+    return parse_ship(Reader(str(path), data["ship"], "ship"))
 
 
 def parse_ship(r: Reader, base: ShipParams | None = None) -> ShipParams:
