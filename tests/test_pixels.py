@@ -97,6 +97,32 @@ def test_tiled_batches_are_the_single_renders() -> None:
         assert not np.array_equal(batch[0], batch[1])  # each env its own layout
 
 
+ASYNC_PIXELS = """
+import gymnasium as gym, numpy as np, smass_mj
+if __name__ == "__main__":
+    v = gym.make_vec("smass_mj/Ship-v0", num_envs=2, vectorization_mode="async",
+                     scenario="env1", observation="default+pixels", pixel_size=np.int64(16))
+    obs, _ = v.reset(seed=0)
+    obs, *_ = v.step(np.array([2, 2]))
+    assert obs["pixels"].shape == (2, 16, 16, 3) and obs["pixels"].std() > 5
+    v.close()
+"""
+
+
+def test_forked_async_workers_render_their_own_images(tmp_path) -> None:
+    """gymnasium's AsyncVectorEnv builds an env in the parent for its spaces and then
+    forks its workers: the camera makes its GL context at its first render, in the
+    worker, so nothing deadlocks (an EGL context made before the fork did)."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "async_pixels.py"
+    script.write_text(ASYNC_PIXELS)
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=240)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
 @pytest.mark.parametrize(("options", "message"), [
     ({"observation": "pixels", "pixel_size": 4}, "pixel_size must be an integer in 8..512"),
     ({"observation": "pixels", "pixel_size": 32.0}, "pixel_size must be an integer in 8..512"),

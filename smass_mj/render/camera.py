@@ -12,16 +12,20 @@ into its own viewport of one off-screen buffer (as many as fit in the model's
 ``offwidth`` x ``offheight``, 1280 x 960), and the whole buffer is read back in one
 ``mjr_readPixels``, which is where a software rasteriser waits; more envs than tiles take
 several passes. The GL context comes from :mod:`smass_mj.render.gl` (EGL or OSMesa,
-headless).
+headless), made at the first render, not when the camera is made: an env built in one
+process and then forked (gymnasium's ``AsyncVectorEnv`` builds one in the parent for its
+spaces, then forks its workers) has no GL context to carry across the fork, where an EGL
+context would deadlock the children.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
+from smass_mj.options import is_integer
 from smass_mj.render import gl
 
 if TYPE_CHECKING:
@@ -41,10 +45,10 @@ class ShipCamera(gl.OffscreenRenderer):
     def __init__(self, engine: Engine, width: int = 64, height: int = 64,
                  camera: str = CAMERA) -> None:
         for name, v in (("width", width), ("height", height)):
-            if not isinstance(v, int) or isinstance(v, bool) or not 8 <= v <= MAX_SIDE:
+            if not is_integer(v) or not 8 <= v <= MAX_SIDE:
                 raise ValueError(f"camera {name} must be an integer in 8..{MAX_SIDE} px, "
                                  f"got {v!r}")
-        self.engine, self.width, self.height = engine, width, height
+        self.engine, self.width, self.height = engine, int(width), int(height)
         model, _ = engine.scene(0)
         cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam < 0:
@@ -52,12 +56,11 @@ class ShipCamera(gl.OffscreenRenderer):
             raise UnknownCameraError(f"unknown camera {camera!r} (cameras: "
                                      f"{', '.join(names)})")
         vis = model.vis.global_
-        self.cols = max(vis.offwidth // width, 1)
-        self.rows = max(vis.offheight // height, 1)
-        self._ctx = gl.create_context(vis.offwidth, vis.offheight)
-        self._con: mujoco.MjrContext | None = mujoco.MjrContext(
-            model, mujoco.mjtFontScale.mjFONTSCALE_100)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+        self.cols = max(vis.offwidth // self.width, 1)
+        self.rows = max(vis.offheight // self.height, 1)
+        self._ctx: Any = None  # made by the first render
+        self._con: mujoco.MjrContext | None = None
+        self._closed = False
         self._scene = mujoco.MjvScene(model, maxgeom=model.ngeom + 16)
         self._option = mujoco.MjvOption()
         self._option.sitegroup[:] = 0
@@ -67,7 +70,20 @@ class ShipCamera(gl.OffscreenRenderer):
         self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._cam.fixedcamid = cam
         self._water = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "water")
-        self._buffer = np.empty((self.rows * height, self.cols * width, 3), dtype=np.uint8)
+        self._buffer = np.empty((self.rows * self.height, self.cols * self.width, 3),
+                                dtype=np.uint8)
+
+    def _start(self) -> None:
+        """The GL context and MuJoCo's render context, at the first render."""
+        model, _ = self.engine.scene(0)
+        vis = model.vis.global_
+        self._ctx = gl.create_context(vis.offwidth, vis.offheight)
+        self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+
+    def close(self) -> None:
+        self._closed = True
+        super().close()
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -77,8 +93,11 @@ class ShipCamera(gl.OffscreenRenderer):
     def render(self, ids: np.ndarray | None = None) -> np.ndarray:
         """Images of envs ``ids`` (all if None), (n, height, width, 3) uint8, rows from the
         top of the picture."""
-        if self._con is None:
+        if self._closed:
             raise RuntimeError("render() called after close()")
+        if self._con is None:
+            self._start()
+        assert self._ctx is not None
         ids = np.arange(self.engine.num_envs) if ids is None else np.asarray(ids)
         out = np.empty((len(ids), self.height, self.width, 3), dtype=np.uint8)
         per_pass = self.rows * self.cols
