@@ -278,6 +278,12 @@ class Engine:
         """(xmin, xmax, ymin, ymax) covering the arenas of every source (u)."""
         return self.mix.arena_bounds()
 
+    def __deepcopy__(self, memo: dict[int, Any]) -> Engine:
+        raise TypeError("an smass-mj engine (and an env over one) cannot be deep-copied: "
+                        "its state is views of MuJoCo's buffers, which a copy would not "
+                        "follow; make a new env with the same arguments and seed and "
+                        "replay the actions")
+
     def scene(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Env i as renders draw it: the scene world (the physics world plus water, hull
         meshes, wall boxes, target markers, cameras and light; see

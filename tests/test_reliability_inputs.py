@@ -338,3 +338,19 @@ def test_two_files_of_one_scenario_name_are_named_apart(tmp_path: Path, capsys) 
     err = one_line_exit_2(["eval", str(tmp_path / "a" / "s.toml"),
                            str(tmp_path / "b" / "s.toml"), "--episodes", "1"], capsys)
     assert "two scenarios are named 'same'" in err and "a/s.toml" in err
+
+
+def test_deep_copies_of_the_faces_are_refused() -> None:
+    """A deep copy would keep the views of the original's MuJoCo buffers in name only:
+    the copy's ship stood still while its infos showed the original's."""
+    import copy
+
+    from smass_mj import suite
+    from smass_mj.envs import ShipEnv, make_vec
+
+    env = ShipEnv("env1")
+    env.reset(seed=0)
+    venv = make_vec("env1", 2)
+    for face in (env, venv, suite.load("env1")):
+        with pytest.raises(TypeError, match="cannot be deep-copied"):
+            copy.deepcopy(face)

@@ -86,6 +86,21 @@ def test_every_camera_and_overlay(gl_ok: None) -> None:
         SceneRenderer(e, camera="side")
 
 
+@pytest.mark.parametrize("height", [16, 48, 87, 90])
+def test_small_top_views_show_the_layout(gl_ok: None, height: int) -> None:
+    """Images whose text panel would cover (nearly) all of them show the whole view under
+    it: a frame with the layout in it, no division by zero and no camera far away."""
+    from smass_mj.render.scene import SceneRenderer
+
+    e = Engine("env1", 1, seed=0)
+    with SceneRenderer(e, width=64, height=height, camera="top") as r:
+        img = r.frame()
+    assert img.shape == (height, 64, 3)
+    with SceneRenderer(e, width=64, height=height, camera="top") as r:
+        r.overlay = False
+        assert r.frame().std() > 10  # water, walls and obstacles, not a blank far view
+
+
 def test_rgb_array_env_and_gymnasium_wrapper(gl_ok: None) -> None:
     env = ShipEnv("env2", render_mode="rgb_array", render_width=W, render_height=H, seed=1)
     wrapped = gym.wrappers.RenderCollection(env)

@@ -90,6 +90,21 @@ def test_bad_actions_and_seeds():
         venv.reset(seed=[1, 2])
 
 
+def test_a_list_of_seeds_gives_each_sub_env_the_single_envs_episode():
+    """reset(seed=[s0, s1]): sub-env i runs what ShipEnv.reset(seed=s_i) runs, as
+    gymnasium's own vector envs do."""
+    venv = make_vec("random", 2)
+    obs, _ = venv.reset(seed=[11, 22])
+    actions = np.array([[2, 3], [1, 2], [4, 0], [2, 2]])
+    steps = [venv.step(a)[0] for a in actions]
+    for i, seed in enumerate((11, 22)):
+        env = ShipEnv("random")
+        first, _ = env.reset(seed=seed)
+        assert np.array_equal(first, obs[i])
+        for a, want in zip(actions[:, i], steps, strict=True):
+            assert np.array_equal(env.step(int(a))[0], want[i])
+
+
 def test_autoreset_agrees_with_gymnasiums_sync_vector_env():
     """Without start jitter, the batched env and gymnasium's SyncVectorEnv (SAME_STEP) over
     the single env return the same observations, rewards, flags, final observations and

@@ -66,15 +66,19 @@ class ShipVectorEnv(gym.vector.VectorEnv):
 
     def reset(self, *, seed: int | list[int] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset every sub-env; an int seed seeds sub-env i's stream with (seed, i).
-        ``options`` must be None or empty (the env takes none)."""
+        """Reset every sub-env; an int seed seeds sub-env i's stream with (seed, i); a list
+        gives sub-env i the stream of a single env reset with ``seed[i]`` (as gymnasium's
+        own vector envs do; None leaves its stream). ``options`` must be None or empty
+        (the env takes none)."""
         check_reset_options(options)
-        if seed is not None:
-            seeds = seed if isinstance(seed, list) else [seed] * self.num_envs
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"expected {self.num_envs} seeds, got {len(seeds)}")
-            for i, s in enumerate(seeds):
-                self.engine.seed_env(i, s)
+        if isinstance(seed, list):
+            if len(seed) != self.num_envs:
+                raise ValueError(f"expected {self.num_envs} seeds, got {len(seed)}")
+            for i, s in enumerate(seed):
+                self.engine.seed_env(i, s, stream=0)
+        elif seed is not None:
+            for i in range(self.num_envs):
+                self.engine.seed_env(i, seed)
         obs = self.engine.reset(self._all)
         if self.pixels is not None:
             obs = self.pixels.observe(obs)

@@ -61,6 +61,10 @@ def beam_colors(fraction: np.ndarray) -> np.ndarray:
     return np.where(f <= 1.0, mid, _BEAM_STOPS[1] + (_BEAM_STOPS[2] - _BEAM_STOPS[1]) * hi)
 
 
+# the top camera fits its view below the text panel while the panel leaves this much of
+# the image; a smaller image shows the whole view, the panel over part of it
+MIN_FREE = 0.5
+
 class SceneRenderer(gl.OffscreenRenderer):
     """Render frames of simulation ``env_index`` of ``engine``.
 
@@ -159,6 +163,8 @@ class SceneRenderer(gl.OffscreenRenderer):
             wide = 1.2 * w >= h  # turn the view only for clearly tall regions (Env1)
             across, along = (w, h) if wide else (h, w)
             free = 1.0 - self._panel_height / self.height  # image height not under the panel
+            if free < MIN_FREE:  # a small image: the view fills it, the panel over it
+                free = 1.0
             tan = math.tan(math.radians(self.engine.model.vis.global_.fovy) / 2)
             dist = max(across * self.height / (2 * tan * self.width), along / (2 * tan * free))
             shift = dist * tan * (1.0 - free)  # lift the view centre by half the panel
