@@ -50,7 +50,8 @@ def physics(state: State, params: StepParams, backend: Backend,
     the plan gets current, wind and waves; an MMG hull's forces act on its velocity
     through the water (:mod:`smass_mj.stages.mmg_forces`)."""
     h, b = state.hulls, state.buffers
-    b.start_qpos[:] = h.qpos  # for swept_ship_contacts
+    if params.ships:
+        b.start_qpos[:] = h.qpos  # for swept_ship_contacts
     command = h.command if sea is None else sea.steering(h.command)
     if params.mmg is not None:
         if sea is None:
