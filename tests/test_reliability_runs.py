@@ -271,6 +271,42 @@ def test_a_run_without_a_checkpoint_resumes_from_scratch(tmp_path: Path) -> None
     assert ckpt.load_checkpoint(run / "checkpoint.pt")["trainer"]["global_step"] == 512
 
 
+def test_a_directory_another_run_writes_is_refused(tmp_path: Path) -> None:
+    """Two runs into one --out interleaved their metrics and overwrote each other's
+    files; while one holds the directory, another (fresh or resumed) is refused before
+    it writes anything, and a refused fresh run leaves no directory."""
+    from smass_mj.training.run_dir import locked
+
+    run = train(tmp_path, "ppo-gae", 512, FAST_PPO)
+    before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    with locked(run):  # what a running training holds
+        with pytest.raises(ConfigError, match="another training run is writing to it"):
+            run_training(None, None, 1024, 0, None, None, [], None, True, run, make_toy_vec)
+        fresh = tmp_path / "fresh"
+        with locked(fresh):
+            with pytest.raises(ConfigError, match="another training run is writing to it"):
+                run_training("toy", "ppo-gae", 512, 0, fresh, None, FAST_PPO, None, True, None,
+                             make_toy_vec)
+        assert not any(fresh.iterdir())
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
+    run_training(None, None, 1024, 0, None, None, [], None, True, run, make_toy_vec)
+    assert steps_of(run)[-1] == 1024  # released: the run resumes
+
+
+def test_a_config_files_seed_is_used_without_seed_given(tmp_path: Path) -> None:
+    """Rerunning a run's own config.toml (``--config runs/X/config.toml``) repeats its
+    seed; a seed given by the caller wins."""
+    from smass_mj.training import load_config
+
+    first = train(tmp_path, "ppo-gae", 256, FAST_PPO, seed=7)
+    again = run_training(None, None, 256, None, tmp_path / "again", first / "config.toml",
+                         [], None, True, None, make_toy_vec)
+    assert load_config(again / "config.toml").seed == 7
+    other = run_training(None, None, 256, 3, tmp_path / "other", first / "config.toml", [],
+                         None, True, None, make_toy_vec)
+    assert load_config(other / "config.toml").seed == 3
+
+
 def test_a_run_that_lost_its_checkpoint_is_not_cleared(tmp_path: Path) -> None:
     # best.pt and the policy come only with or after a checkpoint: this run got past its
     # first one, so its results are kept and both ways of reusing it are refused

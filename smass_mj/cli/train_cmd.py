@@ -28,7 +28,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--algo", choices=("ppo-gae", "ppo", "a2c", "ddpg"), default=None,
                    help="algorithm (default: ppo-gae, or the one in --config)")
     p.add_argument("--steps", type=int, help="total environment steps")
-    p.add_argument("--seed", type=int, default=None, help="random seed of a new run (default 0)")
+    p.add_argument("--seed", type=int, default=None, help="random seed of a new run (default: the --config file's, else 0)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<algo>-...)")
     p.add_argument("--config", type=Path, help="a train/*.toml file")
     p.add_argument("--envs", type=int, help="parallel sub-environments")
@@ -83,13 +83,11 @@ def run(args: argparse.Namespace) -> int:
         if given:
             raise ConfigError(f"{given[0]} does not apply to --resume: the run keeps its own "
                               "config.toml, seed and directory (--set overrides a value)")
-    if args.seed is None:
-        args.seed = 0
     for name, value in (("--steps", args.steps), ("--envs", args.envs)):
         if value is not None and value < 1:
             raise ConfigError(f"{name} must be a positive integer, got {value}")
     for name, value in (("--seed", args.seed), ("--eval-episodes", args.eval_episodes)):
-        if value < 0:
+        if value is not None and value < 0:
             raise ConfigError(f"{name} must not be negative, got {value}")
     if args.eval_episodes > MAX_EVAL_EPISODES:
         raise ConfigError(f"--eval-episodes must be at most {MAX_EVAL_EPISODES}, got "
@@ -106,8 +104,8 @@ def run(args: argparse.Namespace) -> int:
     console = Console()
     console.print(f"run directory: {run_dir}")
     if args.eval_episodes:
-        scenario = _run_scenario(run_dir)
-        result = evaluate_run(run_dir, scenario, args.eval_episodes, seed=10_000 + args.seed)
+        scenario, seed = _run_scenario(run_dir)
+        result = evaluate_run(run_dir, scenario, args.eval_episodes, seed=10_000 + seed)
         (run_dir / "eval.json").write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
         table = Table(title=f"evaluation on {scenario}: {result['episodes']} episodes, "
                             "start jitter on")
@@ -121,7 +119,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_scenario(run_dir: Path) -> str:
+def _run_scenario(run_dir: Path) -> tuple[str, int]:
+    """The run's scenario and seed, from its config.toml."""
     from smass_mj.training import load_config
 
-    return str(load_config(run_dir / "config.toml").scenario)
+    config = load_config(run_dir / "config.toml")
+    return str(config.scenario), int(config.seed or 0)

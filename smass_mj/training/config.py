@@ -4,7 +4,7 @@ A file (``train/ppo-gae.toml`` and friends) looks like::
 
     algorithm = "ppo-gae"      # registry name, see smass_mj.algos
     # scenario = "env1"        # optional; the caller's scenario wins
-    # seed = 0                 # optional; the caller's seed wins
+    # seed = 0                 # optional; the caller's --seed wins (else this, else 0)
 
     [run]                      # the training loop (RunConfig)
     total_steps = 500_000

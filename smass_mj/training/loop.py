@@ -67,7 +67,7 @@ from smass_mj.training.checkpoint import (
 from smass_mj.training.config import TrainConfig, load_config, training_sources
 from smass_mj.training.policy import export_policy
 from smass_mj.training.ranges import check_config, check_value, steps_per_update
-from smass_mj.training.run_dir import RunDir
+from smass_mj.training.run_dir import RunDir, locked
 
 MakeEnv = Callable[..., gym.vector.VectorEnv]
 # Called after every update with its metrics row (plus ``checkpointed``: whether
@@ -80,7 +80,7 @@ def run_training(
     scenario_spec: str | None,
     algo: str | None,
     steps: int | None,
-    seed: int,
+    seed: int | None,
     out: Path | None,
     config_file: Path | None,
     overrides: list[str],
@@ -116,16 +116,13 @@ def run_training(
             )
         if run.checkpoint_path.exists():
             checkpoint = load_checkpoint(run.checkpoint_path)
-        else:  # killed before its first checkpoint: nothing to resume, start it again
-            run.clear_partial()
-            _note(f"{run.path} has no checkpoint.pt (the run stopped before its first "
-                  "one): starting it from scratch with its config.toml")
     else:
         config = load_config(config_file, algo, overrides)
         config.scenario = scenario_spec or config.scenario
         if not config.scenario:
             raise ConfigError("no scenario given")
-        config.seed = seed
+        if seed is not None or config.seed is None:  # the caller's, the file's, or 0
+            config.seed = 0 if seed is None else seed
     if config.seed is None or config.seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, got {config.seed!r}")
     training_sources(config)  # reward weights a source cannot take fail before any work
@@ -150,13 +147,24 @@ def run_training(
                        describe_action_space(envs.single_action_space), image=layout.image)
             check_resumed_options(checkpoint, run.checkpoint_path, config.env_kwargs,
                                   config.algo)
-        if resume is None:
-            run = RunDir.create(Path(out) if out else _default_run_path(config),
-                                config.to_toml())
-        elif checkpoint is None:
-            run.write_config(config.to_toml())
-        # a resumed run's config.toml is rewritten once its checkpoint has loaded (_train)
-        return _train(config, run, envs, checkpoint, env_resets, quiet, on_update)
+        path = run.path if resume is not None else Path(out) if out else \
+            _default_run_path(config)
+        fresh = resume is None and not path.exists()
+        try:
+            with locked(path):
+                if resume is None:
+                    run = RunDir.create(path, config.to_toml())
+                elif checkpoint is None:  # killed before its first checkpoint: start again
+                    run.clear_partial()
+                    _note(f"{run.path} has no checkpoint.pt (the run stopped before its "
+                          "first one): starting it from scratch with its config.toml")
+                    run.write_config(config.to_toml())
+                # a resumed run's config.toml is rewritten once its checkpoint has loaded
+                return _train(config, run, envs, checkpoint, env_resets, quiet, on_update)
+        except ConfigError:
+            if fresh and path.is_dir() and not any(path.iterdir()):
+                path.rmdir()  # made only to be locked: a refused run leaves no directory
+            raise
     finally:
         envs.close()
 

@@ -12,16 +12,25 @@
 
 Resuming truncates ``metrics.csv`` to the rows at or before the checkpoint's step, so the
 logged steps never go backwards or repeat.
+
+One run writes a directory at a time: a training run holds an exclusive ``flock`` on
+the directory itself (:func:`locked`; no lock file, released when the run ends or its
+process dies), and a second run into it, fresh or resumed, is refused before it writes
+anything.
 """
 
 from __future__ import annotations
 
 import csv
+import errno
+import fcntl
 import io
 import math
 import os
 import shutil
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,6 +58,28 @@ METRICS_COLUMNS = (
     "steps_per_s",  # since the previous row
     "wall_time",  # seconds of training, summed over resumes
 )
+
+
+@contextmanager
+def locked(path: Path) -> Iterator[None]:
+    """Hold the run directory ``path`` (made if missing) for one run; ConfigError when
+    another process holds it."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{path}: is a file, not a run directory")
+    path.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as e:
+            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
+                raise
+            raise ConfigError(f"{path}: another training run is writing to it; wait for "
+                              "that run to end, or choose another --out") from None
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 @dataclass(frozen=True)
