@@ -85,6 +85,9 @@ def crafted_policy(tmp_path: Path, edit) -> Path:
     (lambda m: m["arch"].update(hidden=[10**9]), r"arch.hidden\[0\]"),
     (lambda m: m["env_kwargs"].update(warp_drive=True), "env_kwargs.warp_drive"),
     (lambda m: m["env_kwargs"].update(observation="x-ray"), "env_kwargs"),
+    (lambda m: m["env_kwargs"].update(n_substeps=10**9), r"env_kwargs.n_substeps: must be "
+     r"in \[1, 100\]"),
+    (lambda m: m["env_kwargs"].update(timestep=1e-9), "env_kwargs.timestep"),
     (lambda m: m.update(obs_dim=10**12), "obs_dim"),
     (lambda m: m["action_space"].update(n=7), "arch.action_dim"),
     (lambda m: m["obs_norm"].update(clip=float("nan")), "obs_norm.clip"),

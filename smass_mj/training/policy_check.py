@@ -41,9 +41,10 @@ import torch
 from smass_mj.algos import ALGORITHMS
 from smass_mj.algos.pixels import MIN_SIDE, ObservationLayout, encoder_shapes, feature_dim
 from smass_mj.envs.pixels import CHANNELS, PIXEL_CHOICES, PIXEL_OPTIONS, split_options
-from smass_mj.errors import PolicyError
+from smass_mj.errors import ConfigError, PolicyError
 from smass_mj.options import engine_options
 from smass_mj.render.camera import MAX_SIDE
+from smass_mj.training.ranges import check_value
 
 MAX_OBS_DIM = 4096  # numbers beside the camera images
 MAX_IMAGE = CHANNELS * MAX_SIDE**2  # numbers of the largest camera image
@@ -107,6 +108,12 @@ def check_env_kwargs(source: str, kwargs: Any) -> None:
         if key not in ENV_OPTIONS:
             raise _fail(source, f"env_kwargs.{key}", f"unknown env option (known: "
                         f"{', '.join(ENV_OPTIONS)})")
+    for key, value in kwargs.items():  # the bounds a training config's [env] has
+        try:
+            check_value(source, f"env.{key}", value)
+        except ConfigError as e:
+            raise _fail(source, f"env_kwargs.{key}", str(e).split(f"env.{key} ", 1)[-1]
+                        ) from None
     if "pixel_size" in kwargs:
         _int(source, "env_kwargs.pixel_size", kwargs["pixel_size"], 8, MAX_SIDE)
     if not isinstance(kwargs.get("pixel_camera", ""), str):
