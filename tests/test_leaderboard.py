@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from smass_mj.cli import main
 from smass_mj.evaluation.leaderboard import TimedActor, observes, verdicts
@@ -16,7 +17,8 @@ def test_command_writes_json_figures_and_a_page_with_the_same_episodes(tmp_path:
     out, page = tmp_path / "lb", tmp_path / "docs" / "leaderboard.md"
     assert main(["leaderboard", "--policies", "scripted", "planner", "--suites", "train",
                  "--episodes", "1", "--out", str(out), "--markdown", str(page)]) == 0
-    board = json.loads((out / "leaderboard.json").read_text())
+    board = json.loads((out / "leaderboard.json").read_text(),
+                       parse_constant=lambda c: pytest.fail(f"{c} in the JSON"))
     rows = {r["policy"]: r for r in board["rows"]}
     assert set(rows) == {"scripted", "planner"} and board["suites"] == ["train"]
     assert rows["scripted"]["episodes"] == rows["planner"]["episodes"] == 2  # env1, env2

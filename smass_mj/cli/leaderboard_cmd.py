@@ -20,7 +20,17 @@ from pathlib import Path
 from typing import Any
 
 from smass_mj.cli.outputs import check_dir, check_file
+from smass_mj.episodes import json_number
 from smass_mj.evaluation.leaderboard import POLICIES, SUITES, build, markdown
+
+
+def json_ready(value: Any) -> Any:
+    """``value`` with every NaN or infinite float as None (JSON has neither)."""
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    return json_number(value)
 
 
 def add_parser(sub: Any) -> None:
@@ -63,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     from smass_mj.media.plots import leaderboard_figure
 
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "leaderboard.json").write_text(json.dumps(board, indent=2) + "\n",
-                                               encoding="utf-8")
+    (args.out / "leaderboard.json").write_text(
+        json.dumps(json_ready(board), indent=2, allow_nan=False) + "\n", encoding="utf-8")
     for suite in board["suites"]:
         rows = [r for r in board["rows"] if r["suite"] == suite]
         leaderboard_figure(rows, suite).savefig(args.out / f"{suite}.png", dpi=100)
