@@ -140,6 +140,46 @@ def test_results_table_and_best_trial(tmp_path: Path) -> None:
     assert (tmp_path / "results.csv").read_text().count("\n") == 5
 
 
+def test_a_trial_whose_policy_cannot_be_exported_is_an_error_row(tmp_path: Path) -> None:
+    """One trial's checkpoint whose weights are NaN (its training diverged) cannot be
+    exported: that trial is an error row, and the others are tabled and ranked."""
+    good = fake_run(tmp_path / "t000", [0.0] * 5 + [1.0] * 25, 30_000)
+    bad = fake_run(tmp_path / "t001", [0.0] * 2 + [1.0] * 28, 30_000)
+    (bad / "policy.safetensors").unlink()
+    (bad / "best.pt").write_bytes(b"not a checkpoint")
+    rows, best = write_results(tmp_path, [Trial(good, {"seed": 0}), Trial(bad, {"seed": 1})])
+    by_name = {r["trial"]: r for r in rows}
+    assert by_name["t001"]["status"].startswith("error: no policy: ")
+    assert best is not None and best["trial"] == "t000"
+    assert (tmp_path / "results.csv").is_file() and "best: t000" in (
+        tmp_path / "results.md").read_text()
+
+
+def test_an_interrupted_or_failed_sweep_says_so(tmp_path: Path) -> None:
+    """The table decides: a trial Tune counts as terminated but whose run stopped short is
+    one that remains (interrupted), and an error row is a failure."""
+    from smass_mj.sweep.runner import _finish
+
+    done = fake_run(tmp_path / "trials" / "t000", [0.0] * 5 + [1.0] * 25, 30_000)
+    short = fake_run(tmp_path / "trials" / "t001", [0.0] * 5, 30_000)  # stopped at 5000
+    broken = tmp_path / "trials" / "t002"
+
+    def result(path: Path, error: str = "") -> SimpleNamespace:
+        return SimpleNamespace(path=str(path), config={"params": {}},
+                               error=ValueError(error) if error else None)
+
+    record = {"trials": 2, "seed": 0, "searched": [], "scheduler": None}
+    lines: list[str] = []
+    tune = type("Results", (), {"num_terminated": 3, "num_errors": 0,
+                                "__iter__": lambda self: iter([result(done), result(short)])})
+    out = _finish(tmp_path, tune(), record, lines.append)
+    assert out.interrupted and out.failed == 0 and "interrupted: 1 of 2" in lines[-1]
+    tune = type("Results", (), {"num_terminated": 1, "num_errors": 1, "__iter__":
+                                lambda self: iter([result(done), result(broken, "boom")])})
+    out = _finish(tmp_path, tune(), record, lines.append)
+    assert not out.interrupted and out.failed == 1 and "1 of 2 trials failed" in lines[-1]
+
+
 def test_best_of_trials_too_short_for_the_window() -> None:
     nan = math.nan
     rows = [{"trial": t, "final_success": nan, "converged_episode": nan, "final_return": nan,

@@ -20,12 +20,13 @@ from __future__ import annotations
 import math
 import shutil
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from smass_mj.errors import PolicyError
 from smass_mj.reproduce.convergence import convergence, read_run, rolling_rate
 from smass_mj.reproduce.tables import markdown_table, write_csv
 from smass_mj.training import RunDir, export_policy, load_config
@@ -103,16 +104,27 @@ def best_trial(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
 
 def write_results(out: Path, trials: Sequence[Trial], stopped: str = "stopped early"
                   ) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
-    """Write the table and the best policy under ``out``; returns the rows and the best."""
+    """Write the table and the best policy under ``out``; returns the rows and the best.
+    A trial whose checkpoint cannot be exported (its weights hold NaN) is an error row;
+    the other trials are tabled all the same."""
+    checked = []
     for trial in trials:
         if (trial.run_dir / "metrics.csv").is_file():
-            ensure_policy(trial.run_dir)
+            try:
+                ensure_policy(trial.run_dir)
+            except PolicyError as e:
+                text = " ".join(str(e).split())
+                trial = replace(trial, error=trial.error or f"no policy: {text}")
+        checked.append(trial)
+    trials = checked
     keys = list(dict.fromkeys(k for t in trials for k in t.values))
     columns = ("trial", "status", *keys, *RESULT_COLUMNS)
     rows = [{c: r.get(c, math.nan) for c in columns}
             for r in (trial_row(t, stopped) for t in trials)]
     write_csv(out / "results.csv", rows)
-    best = best_trial(rows)
+    with_policy = {t.run_dir.name for t in trials
+                   if (t.run_dir / "policy.safetensors").is_file()}
+    best = best_trial([r for r in rows if r["trial"] in with_policy])
     text = markdown_table(rows, columns) if rows else "no trials\n"
     if best is not None:
         run_dir = {t.run_dir.name: t.run_dir for t in trials}[best["trial"]]

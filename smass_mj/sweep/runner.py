@@ -38,6 +38,7 @@ class SweepResult:
     rows: list[dict[str, Any]]
     best: dict[str, Any] | None
     interrupted: bool  # some trials have not finished: ``--resume out`` continues
+    failed: int = 0  # trials that ended in an error for good
 
 
 DEFAULT_ROOT = Path("runs/sweeps")
@@ -114,9 +115,15 @@ def _finish(out: Path, results: Any, record: dict[str, Any], log: Log) -> SweepR
     trials.sort(key=lambda t: t.run_dir.name)
     rows, best = write_results(out, trials, stopped="stopped early"
                                if record["scheduler"] and not interrupted else "unfinished")
+    # Tune may count a trial stopped by the interrupt as terminated: the table knows better
+    waiting = sum(r["status"] in ("unfinished", "not started") for r in rows)
+    waiting += max(record["trials"] - len(rows), 0)
+    interrupted = interrupted or waiting > 0
+    failed = sum(str(r["status"]).startswith("error") for r in rows)
     log((out / "results.md").read_text(encoding="utf-8"))
     if interrupted:
-        done = results.num_terminated + results.num_errors
-        log(f"interrupted: {done} of {record['trials']} trials finished; continue with: "
-            f"smass-mj sweep --resume {out}")
-    return SweepResult(out, rows, best, interrupted)
+        log(f"interrupted: {record['trials'] - waiting} of {record['trials']} trials "
+            f"finished; continue with: smass-mj sweep --resume {out}")
+    elif failed:
+        log(f"{failed} of {record['trials']} trials failed (their errors are in the table)")
+    return SweepResult(out, rows, best, interrupted, failed)

@@ -19,6 +19,9 @@ Why the bounds that are not plain definitions are where they are:
 * ``env.timestep`` within 1e-4 .. 1 s and ``env.n_substeps`` 1 .. 100: the ship, sensor
   and contact bounds of :mod:`smass_mj.scenarios.limits` are stated for steps of this
   size (the engine checks the ship against its step again);
+* ``algo.reward_scale`` 1e-6 .. 1e3: the scenario's reward weights reach 1e6 and a
+  step's reward a few times that, so the scaled rewards, returns and the critic's squared
+  errors stay far inside float32 (3.4e38; a scale of 1e20 made the critic's loss inf);
 * ``env.target_ship_obs`` at most 16, the most target ships a scenario may hold;
 * ``env.pixel_size`` 8 .. 512 px, the sides :class:`smass_mj.render.camera.ShipCamera`
   renders, and a rollout's camera images (``num_envs * num_steps`` transitions of
@@ -90,7 +93,7 @@ RANGES: dict[str, Range] = {
     "algo.clip_coef": Range(0.0, 10.0, open_low=True),
     "algo.ent_coef": Range(0.0, 1.0),
     "algo.max_grad_norm": POSITIVE,
-    "algo.reward_scale": POSITIVE,
+    "algo.reward_scale": Range(1e-6, 1e3),
     "algo.hidden_size": Range(1, 4096),
     "algo.shield_imitation": Range(0.0, 1000.0),
     "algo.rmsprop_alpha": Range(0.0, 1.0, open_low=True, open_high=True),
