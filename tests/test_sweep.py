@@ -209,3 +209,16 @@ def test_bad_sweep_arguments_exit_2(argv: list[str], capsys: pytest.CaptureFixtu
 def test_resume_of_a_directory_that_is_not_a_sweep(tmp_path: Path, capsys) -> None:
     assert main(["sweep", "--resume", str(tmp_path)]) == 2
     assert "not a sweep directory" in capsys.readouterr().err
+
+
+def test_an_address_where_nothing_listens_is_one_line_at_once(capsys) -> None:
+    """Ray's own retries ran for minutes against a closed port."""
+    import socket
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    assert main(["eval", "env1", "--policy", "scripted", "--episodes", "1", "--ray",
+                 "--address", f"127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err
+    assert f"nothing answers at 127.0.0.1:{port}" in err and err.count("\n") == 1

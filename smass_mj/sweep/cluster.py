@@ -15,6 +15,7 @@ one-line ConfigError saying how to install it.
 from __future__ import annotations
 
 import os
+import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import ModuleType
@@ -52,6 +53,23 @@ def import_ray(local: bool = False) -> ModuleType:
     return ray
 
 
+REACH_TIMEOUT = 10.0  # s: how long a cluster's address may take to answer
+
+
+def _reachable(address: str) -> None:
+    """ConnectionError unless something listens at ``host:port`` (``ray://host:port``
+    too): Ray's own connection retries run for minutes against a closed port. Other
+    forms (``auto``) are Ray's to resolve."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=REACH_TIMEOUT).close()
+    except OSError as e:
+        raise ConnectionError(f"nothing answers at {host}:{port} ({e.strerror or e})"
+                              ) from None
+
+
 def local_cpus() -> int:
     """The CPUs this process may run on."""
     return len(os.sched_getaffinity(0))
@@ -72,6 +90,7 @@ def connected(address: str | None, quiet: bool = False,
             ray.init(address="local", num_cpus=cpus or local_cpus(), include_dashboard=False,
                      object_store_memory=LOCAL_OBJECT_STORE, **kwargs)
         else:
+            _reachable(address)
             ray.init(address=address, **kwargs)
     except (ConnectionError, RuntimeError, ValueError) as e:
         where = "a local Ray instance" if address is None else f"the Ray cluster at {address}"
