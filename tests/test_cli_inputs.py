@@ -92,3 +92,23 @@ def test_frames_into_a_folder_of_frames_are_refused(tmp_path: Path) -> None:
     (tmp_path / "frame_00000.png").write_bytes(b"another render")
     with pytest.raises(ValueError, match="holds frames of another render"):
         FrameSink(tmp_path, "png", 10.0)
+
+
+def test_a_mixes_evaluation_episodes_add_up_to_those_asked_for(monkeypatch) -> None:
+    """--eval-episodes 5 on three scenarios: 2 + 2 + 1, not 1 + 1 + 1."""
+    import smass_mj.training
+    from smass_mj.cli.train_cmd import evaluate_run
+    from smass_mj.evaluation import runner
+
+    asked: list[list[int]] = []
+    monkeypatch.setattr(smass_mj.training, "load_policy", lambda path: None)
+
+    def run(scenarios, policy, episodes, seed):
+        asked.append(list(episodes))
+        return type("Evaluation", (), {"records": []})()
+
+    monkeypatch.setattr(runner, "run", run)
+    monkeypatch.setattr(runner, "summary", lambda records: {})
+    evaluate_run(Path("unused"), "env1+env2+env3", 5, seed=0)
+    evaluate_run(Path("unused"), "env1+env2", 100, seed=0)
+    assert asked == [[2, 2, 1], [50, 50]]

@@ -44,8 +44,9 @@ def add_parser(sub: Any) -> None:
 def evaluate_run(run_dir: Path, scenario: str, episodes: int, seed: int) -> dict[str, Any]:
     """Evaluate a run's policy with the project's one evaluator (smass_mj.evaluation).
 
-    The episodes are split over the distinct scenarios of a mix (one listed twice, to
-    weigh it double in training, is evaluated once); a generator contributes that many
+    The episodes are split over the distinct scenarios of a mix as evenly as they go (the
+    first ``episodes % n`` get one more; each at least one), one listed twice, to weigh it
+    double in training, evaluated once; a generator contributes its share as that many
     held-out layouts (never in a training pool), one episode each.
     """
     from smass_mj.evaluation.runner import run as run_episodes
@@ -55,9 +56,9 @@ def evaluate_run(run_dir: Path, scenario: str, episodes: int, seed: int) -> dict
 
     policy = load_policy(run_dir / "policy.safetensors")
     sources = list({src.name: src for src in load_many(scenario)}.values())
-    share = max(1, episodes // len(sources))
     scenarios, counts = [], []
-    for src in sources:
+    for k, src in enumerate(sources):
+        share = max(1, episodes // len(sources) + (k < episodes % len(sources)))
         if isinstance(src, Scenario):
             scenarios.append(src)
             counts.append(share)
