@@ -222,3 +222,14 @@ def test_an_address_where_nothing_listens_is_one_line_at_once(capsys) -> None:
                  "--address", f"127.0.0.1:{port}"]) == 2
     err = capsys.readouterr().err
     assert f"nothing answers at 127.0.0.1:{port}" in err and err.count("\n") == 1
+
+
+def test_a_trial_larger_than_the_cluster_is_refused() -> None:
+    """Tune waited for ever for CPUs the cluster does not have."""
+    from smass_mj.errors import ConfigError
+    from smass_mj.sweep.runner import _check_fits
+
+    ray = SimpleNamespace(cluster_resources=lambda: {"CPU": 2.0})
+    _check_fits(ray, 2.0)
+    with pytest.raises(ConfigError, match="a trial needs 1000 CPUs .* the cluster has 2"):
+        _check_fits(ray, 1000.0)

@@ -70,9 +70,19 @@ def run_sweep(path: str | Path, *, out: Path | None = None, address: str | None 
     (out / "sweep.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     log(f"sweep {sweep.name}: {sweep.trials()} trial(s) of {sweep.config.name}"
         f"{' (random search: more with a search algorithm)' if sweep.random else ''}, in {out}")
-    with connected(address, quiet):
+    with connected(address, quiet) as ray:
+        _check_fits(ray, settings.cpus_per_trial)
         results = fit(param_space(sweep, out), settings)
     return _finish(out, results, record, log)
+
+
+def _check_fits(ray: Any, cpus_per_trial: float) -> None:
+    """ConfigError when no trial can get its CPUs on the cluster (Tune would wait for them
+    for ever)."""
+    cpus = float(ray.cluster_resources().get("CPU", 0.0))
+    if cpus_per_trial > cpus:
+        raise ConfigError(f"a trial needs {cpus_per_trial:g} CPUs (--cpus-per-trial or the "
+                          f"sweep file's cpus_per_trial) but the cluster has {cpus:g}")
 
 
 def resume_sweep(out: Path, *, address: str | None = None, quiet: bool = False,
@@ -87,7 +97,8 @@ def resume_sweep(out: Path, *, address: str | None = None, quiet: bool = False,
     settings = TuneSettings(storage=out / "tune", name=EXPERIMENT,
                             cpus_per_trial=float(record["cpus_per_trial"]), quiet=quiet)
     log(f"resuming the sweep in {out}")
-    with connected(address, quiet):
+    with connected(address, quiet) as ray:
+        _check_fits(ray, settings.cpus_per_trial)
         results = restore(settings)
     return _finish(out, results, record, log)
 
