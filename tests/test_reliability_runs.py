@@ -344,6 +344,14 @@ def test_resuming_below_the_steps_done_says_so_and_changes_nothing(tmp_path: Pat
     assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
 
 
+def test_resuming_a_run_that_reached_its_episodes_changes_nothing(tmp_path: Path) -> None:
+    run = train(tmp_path, "ppo-gae", 100_000, FAST_PPO + ["run.total_episodes=3"])
+    before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    with pytest.raises(ConfigError, match="nothing to train: the run has .* episodes"):
+        run_training(None, None, None, 0, None, None, [], None, True, run, make_toy_vec)
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
+
+
 # --- 9: MUJOCO_GL -----------------------------------------------------------------------------
 
 GL_SCRIPT = """

@@ -135,7 +135,7 @@ def run_training(
     check_config(config, "the configuration with --steps and --envs")
     _round_to_updates(config, "--steps" if steps is not None else "run.total_steps")
     if checkpoint is not None:
-        _check_steps_left(run, checkpoint, config.run.total_steps)
+        _check_steps_left(run, checkpoint, config.run.total_steps, config.run.total_episodes)
 
     seed_everything(config.seed)
     env_resets = int(checkpoint["loop"]["env_resets"]) if checkpoint else 0
@@ -455,16 +455,24 @@ def _round_to_updates(config: TrainConfig, source: str) -> None:
         config.run.total_steps = rounded
 
 
-def _check_steps_left(run: RunDir, checkpoint: dict[str, Any], total: int) -> None:
-    """ConfigError, before anything is written, when the run already has ``total`` steps."""
+def _check_steps_left(run: RunDir, checkpoint: dict[str, Any], total: int,
+                      total_episodes: int = 0) -> None:
+    """ConfigError, before anything is written, when the run already has ``total`` steps
+    or (if set) ``total_episodes`` episodes."""
     try:
         done = int(checkpoint["trainer"]["global_step"])
+        episodes = int(checkpoint["loop"]["stats"]["episodes"])
     except (KeyError, TypeError, ValueError):
-        raise PolicyError(f"{run.checkpoint_path}: checkpoint has no step count") from None
+        raise PolicyError(f"{run.checkpoint_path}: checkpoint has no step or episode "
+                          "count") from None
     if done >= total:
         raise ConfigError(f"{run.path}: nothing to train: the run has {done} steps, "
                           f"not fewer than the {total} asked for (give a larger --steps "
                           "to train on); the run is left as it was")
+    if total_episodes and episodes >= total_episodes:
+        raise ConfigError(f"{run.path}: nothing to train: the run has {episodes} episodes, "
+                          f"not fewer than its run.total_episodes = {total_episodes} (give "
+                          "a larger one with --set to train on); the run is left as it was")
 
 
 def _env_seed(seed: int, reset_number: int) -> int:
