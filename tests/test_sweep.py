@@ -63,6 +63,8 @@ def test_trial_config_applies_the_searched_values() -> None:
     (HEAD + '[scheduler]\nname = "pbt"\n', "is not one of"),
     (HEAD + 'metric = "succes"\n', "sweep.metric"),
     (HEAD + '[grid]\nseed = [0]\n[search]\nalgorithm = "optuna"\n', "draws from"),
+    (HEAD + '[grid]\n"env.timestep" = [0.1, 1.0]\n',
+     r"with env.timestep=1.0: .*ship.surge_time_constant: must be between 0.1"),
     ('[sweep]\nconfig = "nope.toml"\n', "no such file"),
     ('[sweep]\nconfig = "ppo-gae.toml"\nscenario = "env99"\n', "env99"),
     ("[sweep\n", "not valid TOML"),

@@ -47,8 +47,8 @@ from typing import Any
 
 from smass_mj.errors import ConfigError, ScenarioError
 from smass_mj.paths import TRAIN_DIR
-from smass_mj.scenarios import load_many
 from smass_mj.training import TrainConfig, load_config
+from smass_mj.training.config import check_ships_at_step
 
 SWEEP_DIR = TRAIN_DIR / "sweeps"
 SPECIAL_KEYS = ("seed", "scenario", "config")  # searched keys that are not overrides
@@ -269,13 +269,13 @@ def _check_trials(path: Path, sweep: SweepSpec) -> TrainConfig:
         probes = values if kind != "randint" else [values[0], values[1] - 1]
         points += [points[0] | {key: v} for v in probes]
     base = None
-    scenarios: set[str] = set()
+    scenarios: set[tuple[str, str]] = set()
     for point in points:
         try:
             config, args = trial_config(sweep, point)
-            if args["scenario"] not in scenarios:
-                load_many(args["scenario"])
-                scenarios.add(args["scenario"])
+            if (args["scenario"], str(config.env)) not in scenarios:
+                check_ships_at_step(config, args["scenario"])  # loads them too
+                scenarios.add((args["scenario"], str(config.env)))
         except (ConfigError, ScenarioError) as e:
             where = ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the base config"
             raise ConfigError(f"{path}: with {where}: {e}") from None

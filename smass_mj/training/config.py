@@ -50,7 +50,7 @@ from smass_mj.errors import ConfigError, ScenarioError
 from smass_mj.params import RewardParams, field_names
 from smass_mj.paths import TRAIN_DIR
 from smass_mj.scenarios import ScenarioSource, load_many
-from smass_mj.scenarios.limits import check_reward
+from smass_mj.scenarios.limits import check_reward, check_ship
 from smass_mj.tomlfile import read_toml
 from smass_mj.training.ranges import check_config, check_value
 
@@ -149,6 +149,21 @@ def training_sources(config: TrainConfig) -> str | list[ScenarioSource]:
             raise ConfigError(f"{e} (in {source.name})") from None
         out.append(dataclasses.replace(source, reward=reward))
     return out
+
+
+def check_ships_at_step(config: TrainConfig, scenario: str) -> None:
+    """ConfigError when a source's ship cannot run at the config's ``env.timestep`` (and
+    ``env.rudder_rate``), as the engine would find when it is built: before any work."""
+    env = config.env
+    timestep = float(env.get("timestep", 0.1))
+    rate = env.get("rudder_rate")
+    for source in load_many(scenario):
+        ship = source.ship if rate is None else dataclasses.replace(
+            source.ship, rudder_rate=math.radians(rate))
+        try:
+            check_ship(ship, f"{source.name} with env.timestep = {timestep:g}", timestep)
+        except ScenarioError as e:
+            raise ConfigError(str(e)) from None
 
 
 def default_config_path(algorithm: str) -> Path:
