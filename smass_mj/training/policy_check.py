@@ -108,14 +108,14 @@ def check_env_kwargs(source: str, kwargs: Any) -> None:
         if key not in ENV_OPTIONS:
             raise _fail(source, f"env_kwargs.{key}", f"unknown env option (known: "
                         f"{', '.join(ENV_OPTIONS)})")
+    if "pixel_size" in kwargs:
+        _int(source, "env_kwargs.pixel_size", kwargs["pixel_size"], 8, MAX_SIDE)
     for key, value in kwargs.items():  # the bounds a training config's [env] has
         try:
             check_value(source, f"env.{key}", value)
         except ConfigError as e:
             raise _fail(source, f"env_kwargs.{key}", str(e).split(f"env.{key} ", 1)[-1]
                         ) from None
-    if "pixel_size" in kwargs:
-        _int(source, "env_kwargs.pixel_size", kwargs["pixel_size"], 8, MAX_SIDE)
     if not isinstance(kwargs.get("pixel_camera", ""), str):
         raise _fail(source, "env_kwargs.pixel_camera", f"must be a camera's name, got "
                     f"{kwargs['pixel_camera']!r}")
