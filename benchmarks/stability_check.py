@@ -23,7 +23,7 @@ def measure(n: int) -> tuple[float, float]:
     time = engine.state.episode.time
 
     def check() -> None:
-        engine.stability.check(obs, reward, time, truncated)
+        engine.stability.check(obs, reward, time, truncated, engine.state.hulls.qvel)
 
     check()
     per_check = min(timeit.repeat(check, number=2000, repeat=7)) / 2000

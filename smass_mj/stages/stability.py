@@ -20,8 +20,8 @@ enough for a light hull can drive it faster, and its episode would then go on th
 walls. The engine sets ``max_speed`` to :data:`SPEED_TOLERANCE` x L / (2 dt), so a ship
 at the bound that the waves rock a little is no failure.
 
-Both checks are one compiled loop over the envs' arrays: a step without a failure costs
-1.2 us more with one env, 0.11 us per env with 256 (``benchmarks/stability_check.py``),
+The checks are one compiled loop over the envs' arrays: a step without a failure costs
+0.6 us more with one env, 0.02 us per env with 256 (``benchmarks/stability_check.py``),
 and changes nothing.
 """
 
@@ -58,9 +58,9 @@ class Stability:
         """After a step: flag the simulations whose counters rose, whose observation or
         reward is not finite, or one of whose hulls (``qvel`` (n, H, 3), world) moves
         faster than ``max_speed``; end their episodes (``truncated``); True if any did."""
-        no_hulls = np.zeros((len(obs), 0, 3))
-        if not _scan(self.counts, self.seen, obs, reward, no_hulls if qvel is None else qvel,
-                     self.max_speed, self._fastest, self._new):
+        hulls = np.zeros((len(obs), 0, 3)) if qvel is None else qvel
+        if not _scan(self.counts, self.seen, obs, reward, hulls, self.max_speed,
+                     self._fastest, self._new):
             return False
         for i in np.flatnonzero(self._new).tolist():
             self.failed[i] = True
@@ -84,8 +84,8 @@ class Stability:
             what = f"MuJoCo: {texts}"
         elif self._fastest[i] > self.max_speed:
             return (f"a hull moved over the ground at {self._fastest[i]:.3g} u/s at t = "
-                    f"{time:.2f} s, faster than {self.max_speed:.3g} u/s (half a hull "
-                    "length per physics step, the bound contacts need): the wind, waves "
+                    f"{time:.2f} s, faster than {self.max_speed:.3g} u/s (10% above half a "
+                    "hull length per physics step, the bound contacts need): the wind, waves "
                     "or current are too strong for this hull and timestep (a heavier hull "
                     "or a shorter timestep); the episode cannot go on")
         else:
