@@ -22,6 +22,11 @@ class SimulationError(SmassError, RuntimeError):
     finite); the episode cannot go on. The message names the scenario, the env and why."""
 
 
+class TrainingDiverged(SmassError, RuntimeError):
+    """The policy's weights became NaN or infinite; the run stopped with its last finite
+    checkpoint on disk."""
+
+
 class Interrupted(SmassError):
     """A run stopped on a signal after saving what it had; ``signum`` is the signal
     (the command line exits with 128 + signum)."""

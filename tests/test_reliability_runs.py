@@ -352,6 +352,37 @@ def test_resuming_a_run_that_reached_its_episodes_changes_nothing(tmp_path: Path
     assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
 
 
+def test_a_run_whose_policy_turns_nan_stops_with_its_last_finite_checkpoint(
+        tmp_path: Path, monkeypatch) -> None:
+    """Weights gone NaN (a diverged update) are never checkpointed or exported: the run
+    stops with one line, and checkpoint.pt keeps the last finite state."""
+    import torch
+
+    from smass_mj.algos import ppo_gae
+    from smass_mj.errors import TrainingDiverged
+
+    real = ppo_gae.Trainer.policy_state
+    calls = {"n": 0}
+
+    def diverging(self):
+        calls["n"] += 1
+        state = real(self)
+        if calls["n"] > 2:  # from the third checkpoint on
+            state["weights"] = {k: torch.full_like(v, float("nan"))
+                                for k, v in state["weights"].items()}
+        return state
+
+    monkeypatch.setattr(ppo_gae.Trainer, "policy_state", diverging)
+    with pytest.raises(TrainingDiverged, match="training diverged by step 768") as exc:
+        train(tmp_path, "ppo-gae", 2048, FAST_PPO + ["run.checkpoint_every=1"])
+    assert "\n" not in str(exc.value)
+    run = tmp_path / "run"
+    saved = ckpt.load_checkpoint(run / "checkpoint.pt")
+    assert saved["trainer"]["global_step"] == 512
+    assert all(bool(torch.isfinite(v).all()) for v in saved["policy"]["weights"].values())
+    assert not (run / "policy.safetensors").exists()
+
+
 # --- 9: MUJOCO_GL -----------------------------------------------------------------------------
 
 GL_SCRIPT = """

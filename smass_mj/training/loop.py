@@ -51,7 +51,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from smass_mj.algos.common import RolloutStats, seed_everything
 from smass_mj.algos.pixels import ObservationLayout
-from smass_mj.errors import ConfigError, Interrupted, PolicyError
+from smass_mj.errors import ConfigError, Interrupted, PolicyError, TrainingDiverged
 from smass_mj.render.camera import UnknownCameraError
 from smass_mj.training.checkpoint import (
     capture_rng_state,
@@ -285,13 +285,21 @@ def _train(
     best_bytes: bytes | None = None  # the best state not yet written to best.pt
 
     def write_checkpoint() -> None:
-        """TensorBoard's pending rows, ``best.pt`` if a new best is pending, ``checkpoint.pt``."""
+        """TensorBoard's pending rows, ``best.pt`` if a new best is pending, ``checkpoint.pt``;
+        TrainingDiverged instead when the policy's weights are no longer finite."""
         nonlocal best_bytes
         tb.write()
+        state = payload()
+        bad = _non_finite(state["policy"])
+        if bad:
+            raise TrainingDiverged(
+                f"training diverged by step {trainer.global_step}: the policy's {bad} holds "
+                f"NaN or infinite values; {run.path} keeps its last finite checkpoint "
+                "(lower algo.learning_rate or algo.reward_scale, or resume from it)")
         if best_bytes is not None:
             write_checkpoint_bytes(run.best_path, best_bytes)
             best_bytes = None
-        save_checkpoint(run.checkpoint_path, payload())
+        save_checkpoint(run.checkpoint_path, state)
 
     total, total_episodes = config.run.total_steps, config.run.total_episodes
     console = Console(stderr=True, quiet=quiet)
@@ -453,6 +461,19 @@ def _round_to_updates(config: TrainConfig, source: str) -> None:
               f"({config.algo.num_envs} envs x {config.algo.num_steps} steps): training "
               f"{rounded} steps")
         config.run.total_steps = rounded
+
+
+def _non_finite(tree: Any, where: str = "") -> str:
+    """The first tensor of a nested dict that holds NaN or inf, by its path ('' if none)."""
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            found = _non_finite(value, f"{where}.{key}" if where else str(key))
+            if found:
+                return found
+    elif isinstance(tree, torch.Tensor) and tree.is_floating_point() and \
+            not bool(torch.isfinite(tree).all()):
+        return where
+    return ""
 
 
 def _check_steps_left(run: RunDir, checkpoint: dict[str, Any], total: int,
