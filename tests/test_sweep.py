@@ -235,3 +235,25 @@ def test_a_trial_larger_than_the_cluster_is_refused() -> None:
     _check_fits(ray, 2.0)
     with pytest.raises(ConfigError, match="a trial needs 1000 CPUs .* the cluster has 2"):
         _check_fits(ray, 1000.0)
+
+
+def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_exits_143() -> None:
+    """Ray's core aborted on SIGTERM (exit -6, no table); the sweep turns it into Tune's
+    graceful Ctrl-C, and the command exits 143 while trials remain."""
+    import os
+    import signal
+
+    from smass_mj.cli.sweep_cmd import exit_code
+    from smass_mj.sweep.runner import SweepResult, _terminate_as_interrupt
+
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt), _terminate_as_interrupt() as stop:
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(10**7):  # the interrupt lands within a few bytecodes
+            pass
+    assert stop.signum == signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is before  # restored
+    assert exit_code(SweepResult(Path("."), [], None, True, 0, signal.SIGTERM)) == 143
+    assert exit_code(SweepResult(Path("."), [], None, True)) == 130
+    assert exit_code(SweepResult(Path("."), [], None, False, 1)) == 1
+    assert exit_code(SweepResult(Path("."), [], None, False)) == 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError("--resume continues with the sweep's own settings; it takes "
                               "only --address and --quiet")
         result = resume_sweep(args.resume, address=args.address, quiet=args.quiet)
-        return 130 if result.interrupted else 1 if result.failed else 0
+        return exit_code(result)
     if args.max_concurrent is not None and args.max_concurrent < 0:
         raise ConfigError(f"--max-concurrent must not be negative, got {args.max_concurrent}")
     if args.cpus_per_trial is not None and args.cpus_per_trial <= 0:
@@ -52,4 +53,12 @@ def run(args: argparse.Namespace) -> int:
     result = run_sweep(args.sweep, out=args.out, address=args.address,
                        max_concurrent=args.max_concurrent, cpus_per_trial=args.cpus_per_trial,
                        quiet=args.quiet)
-    return 130 if result.interrupted else 1 if result.failed else 0
+    return exit_code(result)
+
+
+def exit_code(result: Any) -> int:
+    """128 + the signal while trials remain (130 Ctrl-C, 143 SIGTERM), 1 when a trial
+    failed for good, else 0."""
+    if result.interrupted:
+        return 128 + (result.signum or signal.SIGINT)
+    return 1 if result.failed else 0

@@ -14,9 +14,12 @@ On a cluster the sweep directory must be on a file system every node sees.
 from __future__ import annotations
 
 import json
+import os
 import shutil
-from collections.abc import Callable
-from dataclasses import dataclass
+import signal
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +42,7 @@ class SweepResult:
     best: dict[str, Any] | None
     interrupted: bool  # some trials have not finished: ``--resume out`` continues
     failed: int = 0  # trials that ended in an error for good
+    signum: int = 0  # the signal that stopped it (SIGINT, SIGTERM), 0 if none
 
 
 DEFAULT_ROOT = Path("runs/sweeps")
@@ -70,10 +74,32 @@ def run_sweep(path: str | Path, *, out: Path | None = None, address: str | None 
     (out / "sweep.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     log(f"sweep {sweep.name}: {sweep.trials()} trial(s) of {sweep.config.name}"
         f"{' (random search: more with a search algorithm)' if sweep.random else ''}, in {out}")
-    with connected(address, quiet) as ray:
+    with connected(address, quiet) as ray, _terminate_as_interrupt() as stop:
         _check_fits(ray, settings.cpus_per_trial)
         results = fit(param_space(sweep, out), settings)
-    return _finish(out, results, record, log)
+    return replace(_finish(out, results, record, log), signum=stop.signum)
+
+
+class _Stop:
+    signum = 0
+
+
+@contextmanager
+def _terminate_as_interrupt() -> Iterator[_Stop]:
+    """SIGTERM stops the experiment the way Ctrl-C does (Tune saves its state and the
+    trials' checkpoints stay; ``--resume`` continues), instead of the abort Ray's core
+    makes of it. Installed once Ray is up, so this handler is the one that runs."""
+    stop = _Stop()
+
+    def handler(signum: int, frame: Any) -> None:
+        stop.signum = signum
+        os.kill(os.getpid(), signal.SIGINT)
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _check_fits(ray: Any, cpus_per_trial: float) -> None:
@@ -97,10 +123,10 @@ def resume_sweep(out: Path, *, address: str | None = None, quiet: bool = False,
     settings = TuneSettings(storage=out / "tune", name=EXPERIMENT,
                             cpus_per_trial=float(record["cpus_per_trial"]), quiet=quiet)
     log(f"resuming the sweep in {out}")
-    with connected(address, quiet) as ray:
+    with connected(address, quiet) as ray, _terminate_as_interrupt() as stop:
         _check_fits(ray, settings.cpus_per_trial)
         results = restore(settings)
-    return _finish(out, results, record, log)
+    return replace(_finish(out, results, record, log), signum=stop.signum)
 
 
 def param_space(sweep: SweepSpec, out: Path) -> dict[str, Any]:
