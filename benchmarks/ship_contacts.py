@@ -13,6 +13,10 @@ with the contacts of MuJoCo's steps alone (the engine's
 :func:`~smass_mj.stages.physics.swept_ship_contacts` switched off), then as the engine
 runs.
 
+Then the check's cost: its own time in the vector env's step at 256 envs of
+``random-encounters`` (two target ships each) and of ``imazu22`` (three), random rudder
+commands, beside the whole step's (per decision, over 300 decisions).
+
     python benchmarks/ship_contacts.py
 """
 
@@ -89,6 +93,37 @@ def main() -> None:
               "deepest missed (u) / reported without an overlap")
         table()
     smass_mj.engine.swept_ship_contacts = swept
+    print("the check's cost at 256 envs (its time / the whole step, per decision)")
+    for scenario in ("random-encounters", "imazu22"):
+        check, step = cost(scenario)
+        print(f"  {scenario}: {check * 1e3:.0f} us / {step:.2f} ms")
+
+
+def cost(scenario: str, n: int = 256, steps: int = 300) -> tuple[float, float]:
+    """(ms of the swept check, ms of the whole step) per decision of the vector env."""
+    import time
+
+    import smass_mj.engine
+    from smass_mj.envs import make_vec
+
+    swept, spent = smass_mj.engine.swept_ship_contacts, [0.0]
+
+    def timed(*args: object) -> None:
+        t0 = time.perf_counter()
+        swept(*args)
+        spent[0] += time.perf_counter() - t0
+
+    venv = make_vec(scenario, n, seed=0, target_ship_obs=3)
+    venv.reset(seed=0)
+    actions = np.random.default_rng(0).integers(0, 5, size=(steps, n))
+    venv.step(actions[0])  # compiled
+    smass_mj.engine.swept_ship_contacts = timed
+    t0 = time.perf_counter()
+    for a in actions:
+        venv.step(a)
+    total = time.perf_counter() - t0
+    smass_mj.engine.swept_ship_contacts = swept
+    return spent[0] / steps * 1e3, total / steps * 1e3
 
 
 def table() -> None:

@@ -162,7 +162,7 @@ class Engine:
         if self.sea is not None:  # what the policy measures; the rest reads the truth
             self.sea.measure(s, p)
         obs = self.observe()
-        self.stability.check(obs, rewards, s.episode.time, truncated, s.hulls.qvel)
+        self.stability.check(obs, rewards, s.episode.time, truncated, s.hulls.qvel[:, :1])
         return obs, rewards, terminated, truncated
 
     @property

@@ -136,3 +136,44 @@ def test_fast_ships_crossing_between_physics_steps_collide(tmp_path: Path) -> No
         if collided != (closest < 0.0):
             wrong.append((round(float(offset), 3), round(closest, 4), collided))
     assert not wrong
+
+
+@pytest.mark.parametrize(("rate", "decision"), [(1.9, 0.2), (1.0, 0.4), (1.9, 0.5), (4.0, 1.5)])
+def test_the_swept_check_follows_a_turning_hull_on_its_arc(rate: float, decision: float) -> None:
+    """A hull turning at ``rate`` (1.9 rad/s: the default ship hard over) for a decision of
+    ``decision`` s (the last one turns 6 rad, more than half a turn) past a stopped target
+    ship: the check reports the overlaps deeper than its tolerance that the decision's
+    two end poses do not show, and never one where the hulls stay apart."""
+    import math
+
+    from smass_mj.safety.hulls import capsule, hull_to_hull
+    from smass_mj.stages.physics import SWEEP_SAMPLES, SWEEP_TOLERANCE, _swept
+
+    half, radius = capsule(0.4, 0.1)
+    speed, rng = 0.5, np.random.default_rng(0)
+
+    def pose(t: float) -> tuple[float, float, float]:
+        return (speed * math.sin(rate * t) / rate, speed * (1 - math.cos(rate * t)) / rate,
+                rate * t)
+
+    track = [pose(t) for t in np.linspace(0.0, decision, 1201)]
+    wrong, seen = [], 0
+    for _ in range(1500):
+        near = track[int(rng.integers(200, 1000))]  # somewhere along the middle of the arc
+        target = (near[0] + rng.uniform(-0.3, 0.3), near[1] + rng.uniform(-0.3, 0.3),
+                  rng.uniform(-3.1, 3.1))
+        if min(hull_to_hull(*p, *target, half, radius) for p in (track[0], track[-1])) < 0:
+            continue  # in contact at an end pose: MuJoCo's to count
+        closest = min(hull_to_hull(*p, *target, half, radius) for p in track)
+        if -2 * SWEEP_TOLERANCE < closest <= 0.0:
+            continue  # too shallow to call either way
+        start, end = np.zeros((1, 2, 3)), np.zeros((1, 2, 3))
+        start[0, 0], end[0, 0] = track[0], track[-1]
+        start[0, 1] = end[0, 1] = target
+        contacts = np.zeros((1, 2), dtype=np.int32)
+        _swept(start, end, np.ones((1, 1), dtype=bool), contacts, half, radius, SWEEP_SAMPLES,
+               SWEEP_TOLERANCE)
+        seen += closest < 0.0
+        if bool(contacts.sum()) != (closest < 0.0):
+            wrong.append((target, closest))
+    assert seen >= 5 and not wrong

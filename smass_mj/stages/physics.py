@@ -17,10 +17,10 @@ or at its time limit with the hull in contact.
 
 Two hulls that cross fast can overlap only between two physics steps' poses, where
 MuJoCo never looks (``benchmarks/ship_contacts.py``: ships at 1 u/s crossing at 135 deg
-overlap by up to 0.023 u unseen). :func:`swept_ship_contacts` checks the own hull against every
-target ship's along the decision, the poses interpolated between its start and its end,
-and counts an overlap deeper than :data:`SWEEP_TOLERANCE` that neither MuJoCo's steps nor
-the decision's final pose show as a contact.
+overlap by up to 0.023 u unseen). :func:`swept_ship_contacts` checks the own hull against
+every target ship's along the decision, each hull on the arc of constant turn from its
+start pose to its end pose, and counts an overlap deeper than :data:`SWEEP_TOLERANCE`
+that neither MuJoCo's steps nor the decision's final pose show as a contact.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from numba import njit
 
 from smass_mj.backends import Backend
 from smass_mj.dynamics import steer
-from smass_mj.safety.hulls import hull_to_hull
+from smass_mj.safety.hulls import hull_to_hull, point_segment
 from smass_mj.stages.mmg_forces import mmg_physics
 from smass_mj.stages.params import StepParams
 from smass_mj.state import State
@@ -100,18 +100,58 @@ def _could_end(dt: float, contacts: np.ndarray, qpos: np.ndarray, layout: np.nda
 
 
 SWEEP_SAMPLES = 16  # poses per decision the ship-to-ship check tries
-# overlaps shallower than this are left to MuJoCo (u): interpolating a turning hull's
-# track by its chord misses the arc by V dt dpsi / 8, 6e-4 u at 0.5 u/s and 0.25 rad/s
+# overlaps shallower than this are left to MuJoCo (u): a hull's track within a decision is
+# taken as an arc of constant turn, which a rudder still moving makes a little wrong
 SWEEP_TOLERANCE = 1e-3
+MAX_SWEEP_SAMPLES = 1000  # per decision and ship, however far the hulls go
 
 
 def swept_ship_contacts(state: State, half: float, radius: float) -> None:
     """Count, in the last substep, the own hull's overlaps with target ships between the
     physics steps' poses (see the module docstring) of every env with no contact yet;
-    ``half`` and ``radius`` are the hull capsule's (u)."""
+    ``half`` and ``radius`` are the hull capsule's (u). Each hull moves from its pose at
+    the decision's start to its pose at the end along the arc of constant turn that joins
+    them (a straight line without a turn)."""
     s = state
     _swept(s.buffers.start_qpos, s.hulls.qpos, s.ships.active, s.buffers.contacts, half,
            radius, SWEEP_SAMPLES, SWEEP_TOLERANCE)
+
+
+@njit(cache=True)
+def _on_arc(a: np.ndarray, b: np.ndarray, f: float) -> tuple[float, float, float]:
+    """The pose (x, y, psi) a fraction ``f`` along the arc of constant turn from pose
+    ``a`` to pose ``b``: the chord to it is sin(f d / 2) / sin(d / 2) of the whole chord,
+    turned by (f - 1) d / 2, for the heading change d = psi_b - psi_a (MuJoCo's heading
+    is continuous: no wrap)."""
+    d = b[2] - a[2]
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    s = math.sin(0.5 * d)
+    if abs(s) < 1e-9:  # no turn (or a whole one): the straight line
+        return a[0] + f * dx, a[1] + f * dy, a[2] + f * d
+    scale, turn = math.sin(0.5 * f * d) / s, 0.5 * (f - 1.0) * d
+    c, t = math.cos(turn), math.sin(turn)
+    return (a[0] + scale * (c * dx - t * dy), a[1] + scale * (t * dx + c * dy),
+            a[2] + f * d)
+
+
+@njit(cache=True)
+def _arc_length(a: np.ndarray, b: np.ndarray) -> float:
+    """The length of the arc of :func:`_on_arc` from pose ``a`` to pose ``b`` (u; inf for a
+    whole turn, whose arc the end poses do not fix)."""
+    chord, half_turn = math.hypot(b[0] - a[0], b[1] - a[1]), 0.5 * abs(b[2] - a[2])
+    if half_turn < 1e-9:
+        return chord
+    s = math.sin(half_turn)
+    return chord * half_turn / s if abs(s) > 1e-9 else math.inf
+
+
+@njit(cache=True)
+def _bulge(a: np.ndarray, b: np.ndarray) -> float:
+    """How far the arc from pose ``a`` to pose ``b`` strays from its chord (u): its
+    sagitta, chord / 2 x tan(turn / 4), below half a turn; its length beyond."""
+    turn = abs(b[2] - a[2])
+    chord = math.hypot(b[0] - a[0], b[1] - a[1])
+    return 0.5 * chord * math.tan(0.25 * turn) if turn < math.pi else _arc_length(a, b)
 
 
 @njit(cache=True)
@@ -121,33 +161,28 @@ def _swept(start: np.ndarray, end: np.ndarray, active: np.ndarray, contacts: np.
     for i in range(start.shape[0]):
         if contacts[i].sum() > 0:
             continue
-        ox, oy = end[i, 0, 0] - start[i, 0, 0], end[i, 0, 1] - start[i, 0, 1]
-        opsi = _turn(start[i, 0, 2], end[i, 0, 2])
+        own0, own1 = start[i, 0], end[i, 0]
+        own_path, own_bulge = _arc_length(own0, own1), _bulge(own0, own1)
         for k in range(active.shape[1]):
             if not active[i, k]:
                 continue
             t0, t1 = start[i, k + 1], end[i, k + 1]
-            gap = min(math.hypot(t0[0] - start[i, 0, 0], t0[1] - start[i, 0, 1]),
-                      math.hypot(t1[0] - end[i, 0, 0], t1[1] - end[i, 0, 1]))
-            moved = math.hypot(t1[0] - t0[0] - ox, t1[1] - t0[1] - oy)
-            if gap - moved > reach or hull_to_hull(end[i, 0, 0], end[i, 0, 1], end[i, 0, 2],
-                                                   t1[0], t1[1], t1[2], half, radius) < 0.0:
+            # the centres' closest approach along the chords, less what the arcs bulge
+            gap = point_segment(0.0, 0.0, t0[0] - own0[0], t0[1] - own0[1], t1[0] - own1[0],
+                                t1[1] - own1[1]) - own_bulge - _bulge(t0, t1)
+            if gap > reach or hull_to_hull(own1[0], own1[1], own1[2], t1[0], t1[1], t1[2],
+                                           half, radius) < 0.0:
                 continue  # apart all along, or in contact at the end (MuJoCo's to count)
-            tpsi = _turn(t0[2], t1[2])
-            for j in range(1, samples):
-                f = j / samples
-                d = hull_to_hull(start[i, 0, 0] + f * ox, start[i, 0, 1] + f * oy,
-                                 start[i, 0, 2] + f * opsi, t0[0] + f * (t1[0] - t0[0]),
-                                 t0[1] + f * (t1[1] - t0[1]), t0[2] + f * tpsi, half,
-                                 radius)
-                if d < -tolerance:
+            moved = own_path + _arc_length(t0, t1)
+            # at least ``samples``, and a sample every quarter hull radius of the paths
+            n = samples if not math.isfinite(moved) else max(
+                samples, min(int(moved / (0.25 * radius)) + 1, MAX_SWEEP_SAMPLES))
+            for j in range(1, n):
+                f = j / n
+                x, y, psi = _on_arc(own0, own1, f)
+                tx, ty, tpsi = _on_arc(t0, t1, f)
+                if hull_to_hull(x, y, psi, tx, ty, tpsi, half, radius) < -tolerance:
                     contacts[i, contacts.shape[1] - 1] += 1
                     break
             if contacts[i].sum() > 0:
                 break
-
-
-@njit(cache=True)
-def _turn(a: float, b: float) -> float:
-    """The heading change from a to b (rad), the short way round."""
-    return (b - a + math.pi) % (2.0 * math.pi) - math.pi

@@ -12,13 +12,15 @@ finite; a simulation that fails either has its episode ended (``truncated``) and
 reset. The faces raise :class:`~smass_mj.errors.SimulationError` for it; the evaluation
 reports the episode as an ``error``.
 
-A hull moving over the ground faster than ``max_speed`` fails its simulation too: the
-scenario limits keep every hull's own speed plus the current within half a hull length
-per physics step, L / (2 dt), so that contacts, found once per step, meet an obstacle
-before the hull passes through it (docs/scenarios.md, Limits); wind and waves strong
-enough for a light hull can drive it faster, and its episode would then go on through
-walls. The engine sets ``max_speed`` to :data:`SPEED_TOLERANCE` x L / (2 dt), so a ship
-at the bound that the waves rock a little is no failure.
+An own hull moving over the ground faster than ``max_speed`` fails its simulation too:
+the scenario limits keep its speed plus the current within half a hull length per
+physics step, L / (2 dt), so that contacts, found once per step, meet an obstacle before
+the hull passes through it (docs/scenarios.md, Limits); wind and waves strong enough for
+a light hull can drive it faster, and its episode would then go on through walls. The
+engine sets ``max_speed`` to :data:`SPEED_TOLERANCE` x L / (2 dt), so a ship at the
+bound that the waves rock a little is no failure. Target ships are not held to it: their
+contacts with obstacles end nothing, and the own hull's with them are also checked
+between the steps (:func:`smass_mj.stages.physics.swept_ship_contacts`).
 
 The checks are one compiled loop over the envs' arrays: a step without a failure costs
 0.6 us more with one env, 0.02 us per env with 256 (``benchmarks/stability_check.py``),
