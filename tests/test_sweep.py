@@ -235,6 +235,7 @@ def test_a_trial_larger_than_the_cluster_is_refused() -> None:
     _check_fits(ray, 2.0)
     with pytest.raises(ConfigError, match="a trial needs 1000 CPUs .* the cluster has 2"):
         _check_fits(ray, 1000.0)
+    _check_fits(ray, 1000.0, local=False)  # a remote cluster may grow
 
 
 def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_exits_143() -> None:

@@ -23,8 +23,10 @@ their hull, which is the own ship's.
   the own ship are dropped.
 - Returns within ``tolerance`` of a target ship's hull at its AIS position are that ship:
   the filter follows it by its predicted track instead of as a fixed surface.
-- A target ship's predicted track keeps its speed and its rate of turn r (AIS reports
-  both): an arc from its AIS position, its course and heading turning at r, (x + V (sin(c
+- A target ship's predicted track keeps its speed and its rate of turn r (AIS class A
+  reports both; here the rate is the ship's true one now, while the position, heading
+  and speed are the sensor model's reports, held and delayed with sensors on): an arc
+  from its AIS position, its course and heading turning at r, (x + V (sin(c
   + r t) - sin c) / r, y - V (cos(c + r t) - cos c) / r, psi + r t) for course c and speed
   V; with r = 0 the straight track (x + vx t, y + vy t, psi). A ship turning now is thus
   not predicted to run straight on through the water it is turning into.

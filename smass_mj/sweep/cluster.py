@@ -61,6 +61,7 @@ def _reachable(address: str) -> None:
     too): Ray's own connection retries run for minutes against a closed port. Other
     forms (``auto``) are Ray's to resolve."""
     host, sep, port = address.removeprefix("ray://").rpartition(":")
+    host = host.removeprefix("[").removesuffix("]")  # [::1]:6379
     if not sep or not port.isdigit() or not host:
         return
     try:

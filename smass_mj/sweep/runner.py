@@ -75,7 +75,7 @@ def run_sweep(path: str | Path, *, out: Path | None = None, address: str | None 
     log(f"sweep {sweep.name}: {sweep.trials()} trial(s) of {sweep.config.name}"
         f"{' (random search: more with a search algorithm)' if sweep.random else ''}, in {out}")
     with connected(address, quiet) as ray, _terminate_as_interrupt() as stop:
-        _check_fits(ray, settings.cpus_per_trial)
+        _check_fits(ray, settings.cpus_per_trial, local=address is None)
         results = fit(param_space(sweep, out), settings)
     return replace(_finish(out, results, record, log), signum=stop.signum)
 
@@ -102,9 +102,12 @@ def _terminate_as_interrupt() -> Iterator[_Stop]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _check_fits(ray: Any, cpus_per_trial: float) -> None:
-    """ConfigError when no trial can get its CPUs on the cluster (Tune would wait for them
-    for ever)."""
+def _check_fits(ray: Any, cpus_per_trial: float, local: bool = True) -> None:
+    """ConfigError when no trial can get its CPUs on this machine's own Ray instance (Tune
+    would wait for them for ever). A cluster may grow (an autoscaler, a head node of no
+    CPUs): its CPUs now are no bound."""
+    if not local:
+        return
     cpus = float(ray.cluster_resources().get("CPU", 0.0))
     if cpus_per_trial > cpus:
         raise ConfigError(f"a trial needs {cpus_per_trial:g} CPUs (--cpus-per-trial or the "
@@ -124,7 +127,7 @@ def resume_sweep(out: Path, *, address: str | None = None, quiet: bool = False,
                             cpus_per_trial=float(record["cpus_per_trial"]), quiet=quiet)
     log(f"resuming the sweep in {out}")
     with connected(address, quiet) as ray, _terminate_as_interrupt() as stop:
-        _check_fits(ray, settings.cpus_per_trial)
+        _check_fits(ray, settings.cpus_per_trial, local=address is None)
         results = restore(settings)
     return replace(_finish(out, results, record, log), signum=stop.signum)
 

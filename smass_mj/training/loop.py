@@ -150,8 +150,8 @@ def run_training(
         path = run.path if resume is not None else Path(out) if out else \
             _default_run_path(config)
         fresh = resume is None and not path.exists()
-        try:
-            with locked(path):
+        with locked(path):  # refused here, a run removes nothing: the other run's it is
+            try:
                 if resume is None:
                     run = RunDir.create(path, config.to_toml())
                 elif checkpoint is None:  # killed before its first checkpoint: start again
@@ -161,10 +161,10 @@ def run_training(
                     run.write_config(config.to_toml())
                 # a resumed run's config.toml is rewritten once its checkpoint has loaded
                 return _train(config, run, envs, checkpoint, env_resets, quiet, on_update)
-        except ConfigError:
-            if fresh and path.is_dir() and not any(path.iterdir()):
-                path.rmdir()  # made only to be locked: a refused run leaves no directory
-            raise
+            except ConfigError:
+                if fresh and path.is_dir() and not any(path.iterdir()):
+                    path.rmdir()  # made only to be locked: a refused run leaves none
+                raise
     finally:
         envs.close()
 

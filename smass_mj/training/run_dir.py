@@ -16,7 +16,8 @@ logged steps never go backwards or repeat.
 One run writes a directory at a time: a training run holds an exclusive ``flock`` on
 the directory itself (:func:`locked`; no lock file, released when the run ends or its
 process dies), and a second run into it, fresh or resumed, is refused before it writes
-anything.
+anything. On a file system that cannot lock (some network ones) a note says so and the
+run goes on unlocked.
 """
 
 from __future__ import annotations
@@ -73,10 +74,12 @@ def locked(path: Path) -> Iterator[None]:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as e:
-            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
-                raise
-            raise ConfigError(f"{path}: another training run is writing to it; wait for "
-                              "that run to end, or choose another --out") from None
+            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):  # a file system without
+                print(f"note: {path}: cannot lock it ({e.strerror}); nothing keeps a "  # it
+                      "second run out", file=sys.stderr)
+            else:
+                raise ConfigError(f"{path}: another training run is writing to it; wait "
+                                  "for that run to end, or choose another --out") from None
         yield
     finally:
         os.close(fd)  # releases the lock
