@@ -142,8 +142,12 @@ def test_mp4_gif_and_png_outputs(gl_ok: None, tmp_path: Path) -> None:
     folder = tmp_path / "frames"
     run_episode("env1", policy, out=folder, camera="top", width=W, height=H, max_steps=3,
                 progress=False)
-    assert sorted(p.name for p in folder.iterdir())[0] == "frame_00000.png"
-    assert len(list(folder.glob("*.png"))) == 4
+    assert sorted(p.name for p in folder.iterdir()) == [f"frame_{k:05d}.png" for k in range(4)]
+    assert all(Image.open(p).size == (W, H) for p in folder.iterdir())  # whole frames only
+    assert Image.open(gif).info["duration"] == 100  # 10 fps
+    with pytest.raises(ValueError, match="a GIF plays at most 50 frames per second"):
+        run_episode("env1", policy, out=tmp_path / "fast.gif", fps=120, width=W, height=H,
+                    max_steps=3, progress=False)
     assert output_kind(tmp_path / "new_dir") == "png"
     with pytest.raises(ValueError, match="mp4"):
         output_kind(tmp_path / "x.avi")

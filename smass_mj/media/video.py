@@ -11,8 +11,11 @@ Outputs, by the path given:
     a directory (existing, or a path without suffix): ``frame_00000.png``, ...
 
 A video is written to a temporary file beside ``path`` and renamed over it once the
-episode has ended, so an interrupted render leaves an existing video as it was; a
-directory that already holds frames is refused (two renders' frames would mix).
+episode has ended, so an interrupted render leaves an existing video as it was; each PNG
+frame is written aside and renamed, so an interrupted render leaves whole frames only; a
+directory that already holds frames is refused (two renders' frames would mix). A GIF's
+frame delays are in hundredths of a second and browsers show delays below 20 ms as 100
+ms, so a GIF takes at most :data:`MAX_GIF_FPS` frames per second.
 """
 
 from __future__ import annotations
@@ -38,12 +41,17 @@ from smass_mj.episodes import Actor, EpisodeRecord, Recorder, one_env, run_episo
 from smass_mj.scenarios import Scenario
 
 OUTPUT_KINDS = ("mp4", "gif", "png")
+MAX_GIF_FPS = 50  # a 20 ms frame delay, the shortest browsers show as given
 
 
 class FrameSink:
     """Writes frames to one output; use :func:`open_sink`."""
 
     def __init__(self, path: Path, kind: str, fps: float) -> None:
+        if kind == "gif" and fps > MAX_GIF_FPS:
+            raise ValueError(f"--fps {fps:g}: a GIF plays at most {MAX_GIF_FPS} frames per "
+                             "second (browsers show shorter frame delays as 100 ms); use "
+                             "an MP4 for more")
         self.path, self.kind, self.fps = path, kind, fps
         self.count = 0
         self._writer: Any = None
@@ -79,9 +87,11 @@ class FrameSink:
         elif self.kind == "gif":
             self._gif.append(Image.fromarray(frame).quantize(
                 256, method=Image.Quantize.FASTOCTREE))
-        else:
-            Image.fromarray(frame).save(self.path / f"frame_{self.count:05d}.png",
-                                        compress_level=1)
+        else:  # each frame whole or not there: written aside, then renamed
+            name = f"frame_{self.count:05d}.png"
+            aside = self.path / f".{name}.partial"
+            Image.fromarray(frame).save(aside, format="PNG", compress_level=1)
+            aside.replace(self.path / name)
         self.count += 1
 
     def close(self, keep: bool = True) -> None:
@@ -92,7 +102,8 @@ class FrameSink:
             self._writer = None
         if self._gif and keep:
             self._gif[0].save(self._partial, format="GIF", save_all=True,
-                              append_images=self._gif[1:], duration=round(1000 / self.fps),
+                              append_images=self._gif[1:],
+                              duration=10 * round(100 / self.fps),
                               loop=0, optimize=False)
         self._gif = []
         if self.kind == "png" or not self._partial.exists():
