@@ -34,3 +34,8 @@ class Interrupted(SmassError):
     def __init__(self, message: str, signum: int) -> None:
         super().__init__(message)
         self.signum = signum
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM during a command that has no state to save: raised where the signal lands,
+    so the command's cleanup runs as for Ctrl-C (the command line exits 143)."""

@@ -112,3 +112,15 @@ def test_a_mixes_evaluation_episodes_add_up_to_those_asked_for(monkeypatch) -> N
     evaluate_run(Path("unused"), "env1+env2+env3", 5, seed=0)
     evaluate_run(Path("unused"), "env1+env2", 100, seed=0)
     assert asked == [[2, 2, 1], [50, 50]]
+
+
+def test_reproduce_with_an_unreadable_policy_exits_2(tmp_path: Path, capsys) -> None:
+    """The user's --policy that cannot be read is bad input (exit 2); only a missing
+    bundled part of the install is skipped with a note."""
+    from smass_mj.cli import main
+
+    bad = tmp_path / "chk.py"
+    bad.write_text("print(1)\n")
+    assert main(["reproduce", "encounters", "--policy", str(bad), "--out",
+                 str(tmp_path / "out"), "--figures", str(tmp_path / "fig")]) == 2
+    assert "not a readable policy file" in capsys.readouterr().err

@@ -214,6 +214,28 @@ def test_an_interrupted_run_exits_non_zero(monkeypatch, capsys) -> None:
     assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
 
 
+def test_sigterm_ends_a_command_as_ctrl_c_does_and_exits_143(monkeypatch, capsys) -> None:
+    """SIGTERM raises where it lands, so the command's own cleanup runs (a render drops
+    its partial video), and the command line exits 143 with one line."""
+    import smass_mj.cli.eval_cmd
+
+    cleaned = []
+
+    def working(args):
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(10**7):  # the signal lands within a few bytecodes
+                pass
+        finally:
+            cleaned.append(True)
+
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(smass_mj.cli.eval_cmd, "run", working)
+    assert main(["eval", "env1"]) == 143
+    assert cleaned and capsys.readouterr().err == "smass-mj eval: terminated (SIGTERM)\n"
+    assert signal.getsignal(signal.SIGTERM) is before  # restored
+
+
 def test_ctrl_c_while_the_commands_load_exits_130(monkeypatch, capsys) -> None:
     import smass_mj.cli
 

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 from collections.abc import Sequence
+from typing import Any
 
-from smass_mj.errors import Interrupted, SmassError
+from smass_mj.errors import Interrupted, SmassError, Terminated
 
 COMMANDS = ("scenarios", "train", "eval", "render", "plot", "suite", "bench", "reproduce",
             "manoeuvre", "identify", "leaderboard", "sweep")
@@ -46,6 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("smass-mj: interrupted", file=sys.stderr)
         return 130
+    previous = _terminate_as_interrupt()
     try:
         return int(args.run(args) or 0)
     except Interrupted as e:
@@ -54,9 +58,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (SmassError, ValueError, OSError) as e:
         print(f"smass-mj {args.command}: error: {one_line(e)}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"smass-mj {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print(f"smass-mj {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate_as_interrupt() -> Any:
+    """SIGTERM raises :class:`Terminated` while a command runs (training and sweeps put
+    their own graceful handlers in place meanwhile); returns the handler it replaced, or
+    None off the main thread, where signals cannot be handled."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: Any) -> None:
+        raise Terminated
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 def one_line(error: BaseException) -> str:

@@ -51,6 +51,8 @@ def encounters(policy_spec: str | None, figures: Path, seed: int, log: Log) -> l
         sc = load(ENCOUNTER_SCENARIO)
         actor, label = resolve_policy(policy_spec, "colregs")
     except (ScenarioError, PolicyError) as e:
+        if policy_spec is not None and isinstance(e, PolicyError):
+            raise  # the user's --policy: bad input, not a missing part of this install
         log(f"encounters: skipped ({e})")
         return []
     rec, infos = encounter_episode(sc, actor, label, seed)
