@@ -160,6 +160,7 @@ def test_cli_json_per_side(tmp_path, capsys):
     (("turning", "--ship", "kvlcc2-mmg", "--rps", "-1"), "--rps: propeller revolutions"),
     (("turning", "--rps", "1.5"), "--rps applies to MMG ships"),
     (("turning", "--ship", "kvlcc2-mmg", "--rudder", "36"), "--rudder: 36 deg is beyond"),
+    (("turning", "--ship", "kvlcc2-mmg", "--rps", "0.2"), "speed 0.0506 u/s is too low"),
 ])
 def test_cli_bad_input_is_one_line(args, field, capsys):
     code, err = cli(capsys, *args)

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from smass_mj.errors import ScenarioError
 from smass_mj.manoeuvres import criteria, measure, nomoto
 from smass_mj.manoeuvres.procedure import SIDES, Procedure, initial_turning, turning, zigzag
 from smass_mj.manoeuvres.ships import ManoeuvringShip, engine_ship
@@ -33,13 +34,19 @@ def open_water(p: ShipParams) -> Any:
     """The built-in ``open`` scenario with the ship ``p`` and an arena of +-100 L, within
     the largest arena a scenario may have (:data:`smass_mj.scenarios.limits.MAX_ARENA_SIDE`)."""
     from smass_mj.scenarios import Arena, Target, load
-    from smass_mj.scenarios.limits import MAX_ARENA_SIDE
+    from smass_mj.scenarios.limits import MAX_ARENA_SIDE, MAX_TIME_LIMIT
 
+    limit = MAX_TIME_L_OVER_U * p.length / p.speed * 2
+    if limit > MAX_TIME_LIMIT:
+        raise ScenarioError(f"the ship's speed {p.speed:.3g} u/s is too low for a manoeuvre: "
+                            f"{2 * MAX_TIME_L_OVER_U:g} L/U would take {limit:.0f} s, more "
+                            f"than an episode's {MAX_TIME_LIMIT:g} s (a faster ship, or a "
+                            "propeller turning faster with --rps)")
     half = min(100.0 * p.length, 0.49 * MAX_ARENA_SIDE)
     base = load("open")
     return replace(base, ship=p, arena=Arena(-half, half, -half, half), start_x=0.0,
                    start_y=0.0, start_heading=0.0, targets=(Target(half * 0.9, half * 0.9),),
-                   time_limit=MAX_TIME_L_OVER_U * p.length / p.speed * 2)
+                   time_limit=limit)
 
 
 def run_env(ship: ManoeuvringShip, procedure: Procedure, side: int,
