@@ -133,8 +133,9 @@ def test_fast_ships_crossing_between_physics_steps_collide(tmp_path: Path) -> No
         closest = min(hull_to_hull(-3.0 + t, 0.0, 0.0, x + t * math.cos(a),
                                    y + t * math.sin(a), a, half, radius)
                       for t in np.arange(0.0, 7.0, 1e-3))
-        if collided != (closest < 0.0):
-            wrong.append((round(float(offset), 3), round(closest, 4), collided))
+        hull = float(engine.state.episode.min_ship_hull_distance[0])
+        if collided != (closest < 0.0) or (collided and hull != 0.0):
+            wrong.append((round(float(offset), 3), round(closest, 4), collided, hull))
     assert not wrong
 
 
@@ -148,6 +149,7 @@ def test_the_swept_check_follows_a_turning_hull_on_its_arc(rate: float, decision
 
     from smass_mj.safety.hulls import capsule, hull_to_hull
     from smass_mj.stages.physics import SWEEP_SAMPLES, SWEEP_TOLERANCE, _swept
+    from smass_mj.state import Episode
 
     half, radius = capsule(0.4, 0.1)
     speed, rng = 0.5, np.random.default_rng(0)
@@ -157,6 +159,7 @@ def test_the_swept_check_follows_a_turning_hull_on_its_arc(rate: float, decision
                 rate * t)
 
     track = [pose(t) for t in np.linspace(0.0, decision, 1201)]
+    episodes = Episode.allocate(1, terms=1)
     wrong, seen = [], 0
     for _ in range(1500):
         near = track[int(rng.integers(200, 1000))]  # somewhere along the middle of the arc
@@ -172,7 +175,7 @@ def test_the_swept_check_follows_a_turning_hull_on_its_arc(rate: float, decision
         start[0, 1] = end[0, 1] = target
         contacts = np.zeros((1, 2), dtype=np.int32)
         _swept(start, end, np.ones((1, 1), dtype=bool), contacts, half, radius, SWEEP_SAMPLES,
-               SWEEP_TOLERANCE)
+               SWEEP_TOLERANCE, episodes.records)
         seen += closest < 0.0
         if bool(contacts.sum()) != (closest < 0.0):
             wrong.append((target, closest))

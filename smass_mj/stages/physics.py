@@ -114,7 +114,7 @@ def swept_ship_contacts(state: State, half: float, radius: float) -> None:
     them (a straight line without a turn)."""
     s = state
     _swept(s.buffers.start_qpos, s.hulls.qpos, s.ships.active, s.buffers.contacts, half,
-           radius, SWEEP_SAMPLES, SWEEP_TOLERANCE)
+           radius, SWEEP_SAMPLES, SWEEP_TOLERANCE, s.episode.records)
 
 
 @njit(cache=True)
@@ -156,7 +156,10 @@ def _bulge(a: np.ndarray, b: np.ndarray) -> float:
 
 @njit(cache=True)
 def _swept(start: np.ndarray, end: np.ndarray, active: np.ndarray, contacts: np.ndarray,
-           half: float, radius: float, samples: int, tolerance: float) -> None:
+           half: float, radius: float, samples: int, tolerance: float,
+           episodes: np.ndarray) -> None:
+    """The check of :func:`swept_ship_contacts`; a contact it finds is also the episode's
+    hull-to-hull distance of 0, as a contact MuJoCo finds is."""
     reach = 2.0 * (half + radius)  # centres farther apart than this cannot touch
     for i in range(start.shape[0]):
         if contacts[i].sum() > 0:
@@ -183,6 +186,7 @@ def _swept(start: np.ndarray, end: np.ndarray, active: np.ndarray, contacts: np.
                 tx, ty, tpsi = _on_arc(t0, t1, f)
                 if hull_to_hull(x, y, psi, tx, ty, tpsi, half, radius) < -tolerance:
                     contacts[i, contacts.shape[1] - 1] += 1
+                    episodes[i].min_ship_hull_distance = 0.0
                     break
             if contacts[i].sum() > 0:
                 break
