@@ -411,20 +411,22 @@ class EpisodeRecord:
         return {k: json_number(v) for k, v in d.items()}
 
     def safety_dict(self) -> dict[str, Any]:
-        """The safety keys of :meth:`as_dict` (target-ship keys only with target ships)."""
+        """The safety keys of :meth:`as_dict` (the target-ship ones None without target
+        ships)."""
         d: dict[str, Any] = {
             "time_inside_s1": self.time_inside_s1,
             "time_inside_s1_fraction": self.time_inside_s1_fraction,
             "s1_entries": self.s1_entries, "inside_s1": self.min_clearance < self.safe_distance,
             "shorter_than_s1_path": self.shorter_than_s1_path,
         }
-        if self.target_ships:
-            d.update(min_ship_distance=self.min_ship_distance,
-                     min_ship_hull_distance=self.min_ship_hull_distance,
-                     min_ship_clearance=self.min_ship_clearance,
-                     ship_domain_violation=self.ship_domain_violation,
-                     ship_domain_time=self.ship_domain_time,
-                     min_domain_ratio=self.min_domain_ratio)
+        ships = {"min_ship_distance": self.min_ship_distance,
+                 "min_ship_hull_distance": self.min_ship_hull_distance,
+                 "min_ship_clearance": self.min_ship_clearance,
+                 "ship_domain_violation": self.ship_domain_violation,
+                 "ship_domain_time": self.ship_domain_time,
+                 "min_domain_ratio": self.min_domain_ratio}
+        # every record carries the keys: None without target ships (docs/evaluation.md)
+        d.update(ships if self.target_ships else dict.fromkeys(ships))
         d.update(shield=self.shield, shield_interventions=self.shield_interventions,
                  shield_no_safe=self.shield_no_safe)
         return d

@@ -55,6 +55,15 @@ def test_records_rates_and_json_schema(scripted_eval, tmp_path):
     report.write_json(rep, path)
     data = json.loads(path.read_text())  # strict JSON: no NaN
     assert {"scenarios", "summary", "success_rate", "collision_rate", "episodes"} <= data.keys()
+    ship_keys = {"min_ship_distance", "min_ship_hull_distance", "min_ship_clearance",
+                 "ship_domain_violation", "ship_domain_time", "min_domain_ratio"}
+    env8, imazu = data["scenarios"][0], data["scenarios"][2]
+    for run_ in env8["runs"]:  # every record carries the ship keys: null without ships
+        assert ship_keys <= run_.keys() and all(run_[k] is None for k in ship_keys)
+    assert all(imazu["runs"][0][k] is not None for k in ship_keys)
+    for group in (env8, data["summary"]):
+        assert {"ship_s1_rate", "min_ship_distance_median", "min_domain_ratio"} <= group.keys()
+    assert env8["ship_s1_rate"] is None and data["summary"]["ship_s1_rate"] is not None
     md = report.markdown(rep)
     assert "| env8 |" in md and "| all |" in md
 

@@ -61,3 +61,23 @@ def test_timing_leaves_out_the_first_call_and_observes_follows_the_options() -> 
     assert timed.decisions == 3 and timed.seconds > 0
     assert observes(type("A", (), {"env_kwargs": {"target_ship_obs": 3}})()) == \
         "rangefinder + AIS"
+
+
+def test_ship_s1_is_the_reports_and_random_takes_n_layouts() -> None:
+    """The leaderboard's "kept S1 from ships" is the evaluation reports' ship_s1_rate
+    (sensor point to hull), and ``--episodes N`` on the random suite is N held-out
+    layouts of one episode each, as ``suite random --layouts N``."""
+    from types import SimpleNamespace
+
+    from smass_mj.evaluation import leaderboard
+
+    near = SimpleNamespace(target_ships=1, safe_distance=0.5, min_ship_clearance=0.3,
+                           min_ship_distance=0.6, error="")
+    far = SimpleNamespace(target_ships=1, safe_distance=0.5, min_ship_clearance=0.7,
+                          min_ship_distance=0.9, error="")
+    rates = {key: get([near, far]) for key, _, _, _, get in leaderboard.METRICS
+             if key in ("ship_s1_rate", "min_ship_distance_ge_s1")}
+    assert rates == {"ship_s1_rate": 0.5, "min_ship_distance_ge_s1": 1.0}
+    assert leaderboard.SUITES["random"].sized(3) == (1, 3)
+    assert leaderboard.SUITES["random"].sized(None) == (1, 20)
+    assert leaderboard.SUITES["imazu"].sized(3) == (3, 1)

@@ -43,6 +43,13 @@ class SuiteRun:
     episodes: int
     layouts: int = 1
 
+    def sized(self, episodes: int | None) -> tuple[int, int]:
+        """(episodes per scenario, layouts) with ``--episodes`` ``episodes``: a
+        generator's suite takes that many layouts of one episode each."""
+        if episodes is None:
+            return self.episodes, self.layouts
+        return (1, episodes) if self.layouts > 1 else (episodes, self.layouts)
+
 
 SUITES: dict[str, SuiteRun] = {s.name: s for s in (
     SuiteRun("train", episodes=5),
@@ -149,7 +156,10 @@ METRICS: tuple[tuple[str, str, str, int, Callable[[list[EpisodeRecord]], float]]
      lambda rs: _rate([r.min_clearance < r.layout.reward.safe_distance for r in rs])),
     ("mean_time_inside_s1", "time inside S1 (s)", ".1f", -1,
      lambda rs: _mean([r.time_inside_s1 for r in rs])),
-    ("min_ship_distance_ge_s1", "ship distance >= S1", "%", 1,
+    ("ship_s1_rate", "kept S1 from ships", "%", 1,  # as the evaluation reports'
+     lambda rs: _rate([r.min_ship_clearance >= r.safe_distance for r in rs
+                       if r.target_ships])),
+    ("min_ship_distance_ge_s1", "ship centres >= S1 apart", "%", 1,
      lambda rs: _rate([r.min_ship_distance >= r.safe_distance for r in rs
                        if r.target_ships])),
     ("rudder_activity", "rudder activity (rad)", ".1f", -1,
@@ -187,8 +197,8 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
           progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run every policy on every suite; returns the leaderboard as JSON-ready data.
 
-    ``episodes`` overrides every suite's episodes per scenario (and, for the random
-    suite, the number of layouts).
+    ``episodes`` overrides every suite's episodes per scenario; for the random suite it
+    is the number of held-out layouts, one episode each (as ``suite random --layouts``).
 
     Raises:
         PolicyError: an unknown policy.
@@ -203,8 +213,7 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
     rows: list[dict[str, Any]] = []
     for suite in suites:
         plan = SUITES[suite]
-        count = plan.episodes if episodes is None else episodes
-        layouts = plan.layouts if episodes is None else max(plan.layouts, episodes)
+        count, layouts = plan.sized(episodes)
         scenarios, skipped = scenarios_of(suite, layouts)
         notes += [f"{suite}: {n}" for n in skipped]
         for name in names:

@@ -225,7 +225,7 @@ def scenario_summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         d["colregs_fraction"] = _mean([r.colregs_fraction for r in valid])
     if len(valid) < len(records):  # simulations that blew up: neither a collision nor a
         d["error_rate"] = 1.0 - len(valid) / len(records)  # timeout, nor in the metrics
-    d.update(safety_summary(valid, ships=bool(first.target_ships)))
+    d.update(safety_summary(valid))
     d["runs"] = [r.as_dict() for r in records]
     return {k: json_number(v) for k, v in d.items()}
 
@@ -263,7 +263,7 @@ def summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
         "mean_length": _mean([float(r.steps) for r in records]),
         "colregs_compliance_rate": (_rate(bool(r.colregs_compliant) for r in encounters)
                                     if encounters else math.nan),
-        **safety_summary(valid, ships=any(r.target_ships for r in records)),
+        **safety_summary(valid),
     }
     errors = [r for r in records if r.error]
     if errors:  # named, since their metrics mean nothing
@@ -286,8 +286,7 @@ def _spread(name: str, values: Sequence[float]) -> dict[str, float]:
             f"{name}_median": _quantile(finite, 0.5), f"{name}_p5": _quantile(finite, 0.05)}
 
 
-def safety_summary(records: Sequence[EpisodeRecord], ships: bool = False
-                   ) -> dict[str, Any]:
+def safety_summary(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
     """The safety metrics of a group of episodes (docs/evaluation.md, Safety metrics).
 
     S1 (every episode): the rates of episodes that came inside S1 and inside S1 / 2, the
@@ -299,8 +298,8 @@ def safety_summary(records: Sequence[EpisodeRecord], ships: bool = False
     every ship (sensor to hull), of ship-domain violations, the mean time with a ship in
     the domain and the smallest elliptical distance. The safety filter: whether every
     episode ran with it, interventions in total, per episode and per decision, and the
-    decisions where no command was predicted safe. ``ships``: give the target-ship keys
-    (None) even when no episode with target ships is among ``records`` (all failed).
+    decisions where no command was predicted safe. The target-ship keys are there (NaN,
+    None in JSON) for groups without an episode with target ships too.
     """
     s1 = [r.min_clearance < r.safe_distance for r in records]
     shorter = [r.shorter_than_s1_path for r in records if r.shorter_than_s1_path is not None]
@@ -315,16 +314,16 @@ def safety_summary(records: Sequence[EpisodeRecord], ships: bool = False
         "shorter_than_s1_path_rate": _rate(shorter) if shorter else math.nan,
     }
     with_ships = [r for r in records if r.target_ships]
-    if with_ships or ships:  # ``ships``: the keys (None) even when no such episode counts
-        d.update(_spread("min_ship_distance", [r.min_ship_distance for r in with_ships]))
-        d.update(_spread("min_ship_hull_distance",
-                         [r.min_ship_hull_distance for r in with_ships]))
-        d.update(_spread("min_ship_clearance", [r.min_ship_clearance for r in with_ships]))
-        d.update(ship_s1_rate=_rate(r.min_ship_clearance >= r.safe_distance
-                                    for r in with_ships),
-                 ship_domain_violation_rate=_rate(r.ship_domain_violation for r in with_ships),
-                 mean_ship_domain_time=_mean([r.ship_domain_time for r in with_ships]),
-                 min_domain_ratio=_min([r.min_domain_ratio for r in with_ships]))
+    # every group carries the keys (docs/evaluation.md, JSON schema)
+    d.update(_spread("min_ship_distance", [r.min_ship_distance for r in with_ships]))
+    d.update(_spread("min_ship_hull_distance",
+                     [r.min_ship_hull_distance for r in with_ships]))
+    d.update(_spread("min_ship_clearance", [r.min_ship_clearance for r in with_ships]))
+    d.update(ship_s1_rate=_rate(r.min_ship_clearance >= r.safe_distance
+                                for r in with_ships),
+             ship_domain_violation_rate=_rate(r.ship_domain_violation for r in with_ships),
+             mean_ship_domain_time=_mean([r.ship_domain_time for r in with_ships]),
+             min_domain_ratio=_min([r.min_domain_ratio for r in with_ships]))
     steps = sum(r.steps for r in records)
     d.update(shield=bool(records) and all(r.shield for r in records),
              shield_interventions=sum(r.shield_interventions for r in records),
