@@ -129,7 +129,7 @@ def test_reports_carry_the_safety_metrics(tmp_path):
     assert s["min_clearance_p5"] == pytest.approx(float(np.quantile(clear, 0.05)))
     assert s["inside_s1_rate"] == pytest.approx(np.mean([c < 0.5 for c in clear]))
     env8, imazu = result["scenarios"]
-    assert "min_ship_distance" not in env8 and "min_ship_distance" in imazu
+    assert env8["min_ship_distance"] is None and imazu["min_ship_distance"] is not None
     run0 = imazu["runs"][0]
     assert run0["collision"] and run0["min_ship_hull_distance"] == 0.0  # head-on contact
     assert run0["ship_domain_violation"] is True
