@@ -180,6 +180,12 @@ def test_an_interrupted_or_failed_sweep_says_so(tmp_path: Path) -> None:
                                 lambda self: iter([result(done), result(broken, "boom")])})
     out = _finish(tmp_path, tune(), record, lines.append)
     assert not out.interrupted and out.failed == 1 and "1 of 2 trials failed" in lines[-1]
+    unstarted = SimpleNamespace(path=str(tmp_path / "t003-s1"), config=None, error=None)
+    tune = type("Results", (), {"num_terminated": 1, "num_errors": 0, "__iter__":
+                                lambda self: iter([result(done), unstarted])})
+    out = _finish(tmp_path, tune(), record | {"searched": ["algo.gae_lambda"]}, lines.append)
+    assert out.interrupted and "interrupted: 1 of 2" in lines[-1]  # Ray gave it no config
+    assert [r["status"] for r in out.rows] == ["complete", "not started"]
 
 
 def test_best_of_trials_too_short_for_the_window() -> None:
@@ -245,10 +251,10 @@ def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_exits_143() -> None:
     import signal
 
     from smass_mj.cli.sweep_cmd import exit_code
-    from smass_mj.sweep.runner import SweepResult, _terminate_as_interrupt
+    from smass_mj.sweep.runner import SweepResult, _sigterm_as_ctrl_c
 
     before = signal.getsignal(signal.SIGTERM)
-    with pytest.raises(KeyboardInterrupt), _terminate_as_interrupt() as stop:
+    with pytest.raises(KeyboardInterrupt), _sigterm_as_ctrl_c() as stop:
         os.kill(os.getpid(), signal.SIGTERM)
         for _ in range(10**7):  # the interrupt lands within a few bytecodes
             pass

@@ -195,7 +195,8 @@ def available(policies: Sequence[str]) -> tuple[list[str], list[str]]:
 def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUITES), *,
           episodes: int | None = None, seed: int = 0,
           progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run every policy on every suite; returns the leaderboard as JSON-ready data.
+    """Run every policy on every suite; returns the leaderboard as data for JSON (missing
+    values NaN, which ``smass-mj leaderboard`` writes as null).
 
     ``episodes`` overrides every suite's episodes per scenario; for the random suite it
     is the number of held-out layouts, one episode each (as ``suite random --layouts``).

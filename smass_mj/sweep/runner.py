@@ -74,10 +74,18 @@ def run_sweep(path: str | Path, *, out: Path | None = None, address: str | None 
     (out / "sweep.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     log(f"sweep {sweep.name}: {sweep.trials()} trial(s) of {sweep.config.name}"
         f"{' (random search: more with a search algorithm)' if sweep.random else ''}, in {out}")
-    with connected(address, quiet) as ray, _terminate_as_interrupt() as stop:
+    results, signum = _on_ray(address, quiet, settings,
+                              lambda: fit(param_space(sweep, out), settings))
+    return replace(_finish(out, results, record, log), signum=signum)
+
+
+def _on_ray(address: str | None, quiet: bool, settings: TuneSettings,
+            tune: Callable[[], Any]) -> tuple[Any, int]:
+    """``tune()`` (an experiment) on Ray, once its trials' CPUs are known to fit, with
+    SIGTERM as Ctrl-C; returns its results and the signal that stopped it (0 if none)."""
+    with connected(address, quiet) as ray, _sigterm_as_ctrl_c() as stop:
         _check_fits(ray, settings.cpus_per_trial, local=address is None)
-        results = fit(param_space(sweep, out), settings)
-    return replace(_finish(out, results, record, log), signum=stop.signum)
+        return tune(), stop.signum
 
 
 class _Stop:
@@ -85,7 +93,7 @@ class _Stop:
 
 
 @contextmanager
-def _terminate_as_interrupt() -> Iterator[_Stop]:
+def _sigterm_as_ctrl_c() -> Iterator[_Stop]:
     """SIGTERM stops the experiment the way Ctrl-C does (Tune saves its state and the
     trials' checkpoints stay; ``--resume`` continues), instead of the abort Ray's core
     makes of it. Installed once Ray is up, so this handler is the one that runs."""
@@ -126,10 +134,8 @@ def resume_sweep(out: Path, *, address: str | None = None, quiet: bool = False,
     settings = TuneSettings(storage=out / "tune", name=EXPERIMENT,
                             cpus_per_trial=float(record["cpus_per_trial"]), quiet=quiet)
     log(f"resuming the sweep in {out}")
-    with connected(address, quiet) as ray, _terminate_as_interrupt() as stop:
-        _check_fits(ray, settings.cpus_per_trial, local=address is None)
-        results = restore(settings)
-    return replace(_finish(out, results, record, log), signum=stop.signum)
+    results, signum = _on_ray(address, quiet, settings, lambda: restore(settings))
+    return replace(_finish(out, results, record, log), signum=signum)
 
 
 def param_space(sweep: SweepSpec, out: Path) -> dict[str, Any]:
@@ -147,9 +153,10 @@ def _finish(out: Path, results: Any, record: dict[str, Any], log: Log) -> SweepR
     for result in results:
         if not result.path:
             continue
-        params = dict(result.config.get("params", {}))
+        # no config when the interrupt came before the trial started: its name says it all
+        params = dict((result.config or {}).get("params", {"seed": ""}))
         params.setdefault("seed", record["seed"])
-        values = {k: params.get(k) for k in ["seed", *record["searched"]]}
+        values = {k: params.get(k, "") for k in ["seed", *record["searched"]]}
         trials.append(Trial(out / "trials" / Path(result.path).name, values,
                             error_line(result.error) if result.error else ""))
     trials.sort(key=lambda t: t.run_dir.name)

@@ -65,7 +65,8 @@ from smass_mj.training.checkpoint import (
     write_checkpoint_bytes,
 )
 from smass_mj.training.config import TrainConfig, load_config, training_sources
-from smass_mj.training.policy import export_policy
+from smass_mj.training.policy import export_policy, policy_from_checkpoint
+from smass_mj.training.policy_check import check_values
 from smass_mj.training.ranges import check_config, check_value, steps_per_update
 from smass_mj.training.run_dir import RunDir, locked
 
@@ -290,12 +291,13 @@ def _train(
         nonlocal best_bytes
         tb.write()
         state = payload()
-        bad = _non_finite(state["policy"])
-        if bad:
+        try:  # the check an exported policy passes
+            check_values(policy_from_checkpoint(state)[1], "the policy")
+        except PolicyError as e:
             raise TrainingDiverged(
-                f"training diverged by step {trainer.global_step}: the policy's {bad} holds "
-                f"NaN or infinite values; {run.path} keeps its last finite checkpoint "
-                "(lower algo.learning_rate or algo.reward_scale, or resume from it)")
+                f"training diverged by step {trainer.global_step}: {e}; {run.path} keeps its "
+                "last finite checkpoint (lower algo.learning_rate or algo.reward_scale, or "
+                "resume from it)") from None
         if best_bytes is not None:
             write_checkpoint_bytes(run.best_path, best_bytes)
             best_bytes = None
@@ -461,19 +463,6 @@ def _round_to_updates(config: TrainConfig, source: str) -> None:
               f"({config.algo.num_envs} envs x {config.algo.num_steps} steps): training "
               f"{rounded} steps")
         config.run.total_steps = rounded
-
-
-def _non_finite(tree: Any, where: str = "") -> str:
-    """The first tensor of a nested dict that holds NaN or inf, by its path ('' if none)."""
-    if isinstance(tree, dict):
-        for key, value in tree.items():
-            found = _non_finite(value, f"{where}.{key}" if where else str(key))
-            if found:
-                return found
-    elif isinstance(tree, torch.Tensor) and tree.is_floating_point() and \
-            not bool(torch.isfinite(tree).all()):
-        return where
-    return ""
 
 
 def _check_steps_left(run: RunDir, checkpoint: dict[str, Any], total: int,

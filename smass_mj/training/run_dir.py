@@ -74,8 +74,8 @@ def locked(path: Path) -> Iterator[None]:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as e:
-            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):  # a file system without
-                print(f"note: {path}: cannot lock it ({e.strerror}); nothing keeps a "  # it
+            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):  # cannot lock here at all
+                print(f"note: {path}: cannot lock it ({e.strerror}); nothing keeps a "
                       "second run out", file=sys.stderr)
             else:
                 raise ConfigError(f"{path}: another training run is writing to it; wait "
