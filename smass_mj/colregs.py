@@ -313,10 +313,13 @@ def classify_batch(own_pos: np.ndarray, own_heading: np.ndarray, own_speed: np.n
 @njit(cache=True)
 def classify_pair(ox: float, oy: float, co: float, so: float, own_speed: float, tx: float,
                   ty: float, ct: float, st: float, ts_speed: float, gates: np.ndarray,
-                  ) -> tuple[int, float, float, float]:
+                  dwx: float = 0.0, dwy: float = 0.0) -> tuple[int, float, float, float]:
     """One own ship (at ``ox, oy`` u, heading cosine/sine ``co, so``, speed u/s) and one
     target ship: ``(code, dcpa (u), tcpa (s), bearing (deg, [0, 360)))``; the rules of
-    :func:`classify`, the thresholds from :meth:`ColregsParams.gates`.
+    :func:`classify`, the thresholds from :meth:`ColregsParams.gates`. In a current the
+    speeds are through the water and ``dwx, dwy`` (u/s, world) the target's current less
+    own ship's, which the relative velocity of the closest approach adds (0 where both
+    ships feel the same current, as in still water).
 
     The sectors are tested as projections, no angles: with b the relative bearing, the
     TS lies dist * cos(b) ahead of own ship and dist * sin(b) to starboard (starboard
@@ -326,8 +329,8 @@ def classify_pair(ox: float, oy: float, co: float, so: float, own_speed: float, 
         gates[0], gates[1], gates[2], gates[3], gates[4], gates[5], gates[6])
     rx = tx - ox
     ry = ty - oy
-    vx = ts_speed * ct - own_speed * co
-    vy = ts_speed * st - own_speed * so
+    vx = ts_speed * ct - own_speed * co + dwx
+    vy = ts_speed * st - own_speed * so + dwy
     v2 = vx * vx + vy * vy
     tcpa = -(rx * vx + ry * vy) / v2 if v2 > _REL_SPEED2_EPS else 0.0
     dcpa = math.sqrt((rx + vx * tcpa) ** 2 + (ry + vy * tcpa) ** 2)

@@ -150,6 +150,8 @@ class Engine:
             actions = shield(self.observed_state, p, self.shield, actions)
         command(s, p, actions)
         physics(s, p, self.backend, self.sea)
+        if self.sea is not None:
+            self.sea.current_at_hulls(s)
         final_contacts(s, p, self.backend)
         if p.ships:
             swept_ship_contacts(s, self.safety.half, self.safety.radius)
@@ -225,6 +227,8 @@ class Engine:
         sense(s, self.params, self.backend, ids)
         s.episode.min_clearance[ids] = s.sensing.nearest[ids]
         begin_targets(s, ids)
+        if self.sea is not None:
+            self.sea.current_at_hulls(s)
         encounters(s, self.params, ids)
         if self.sea is not None:
             self.sea.begin_sensing(s, ids)

@@ -330,6 +330,9 @@ class Hulls:
         ctrl: (N, H, 2) the surge and sway damping actuators' set-points (u/s).
         rudder: (N, H) executed rudder (rad), after the steering gear.
         command: (N, H) commanded rudder (rad), within the rudder limit.
+        water: (N, H, 2) the current where each hull is (u/s, world), as the sea stages
+            last sampled it (after each decision's physics and at resets); zeros in
+            still water.
     """
 
     qpos: np.ndarray
@@ -337,13 +340,16 @@ class Hulls:
     ctrl: np.ndarray
     rudder: np.ndarray
     command: np.ndarray
+    water: np.ndarray
 
     @classmethod
     def of(cls, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, hulls: int) -> Hulls:
-        """Views of a backend's (N, 3H) qpos/qvel and (N, 2H) ctrl; fresh rudder arrays."""
+        """Views of a backend's (N, 3H) qpos/qvel and (N, 2H) ctrl; fresh rudder and
+        water arrays."""
         n = qpos.shape[0]
         return cls(qpos.reshape(n, hulls, 3), qvel.reshape(n, hulls, 3),
-                   ctrl.reshape(n, hulls, 2), np.zeros((n, hulls)), np.zeros((n, hulls)))
+                   ctrl.reshape(n, hulls, 2), np.zeros((n, hulls)), np.zeros((n, hulls)),
+                   np.zeros((n, hulls, 2)))
 
 
 @dataclass(frozen=True)

@@ -267,3 +267,27 @@ def test_every_face_runs_the_sea() -> None:
     for _ in range(5):
         ts = task.step(1)
     assert np.isfinite(ts.reward)
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 90.0, 225.0])
+def test_a_current_both_ships_feel_moves_no_encounter(direction_deg: float) -> None:
+    """Two ships on a collision course (imazu02: a crossing), rudder amidships, in a
+    uniform 0.25 u/s current: both drift alike, so every step's class, DCPA and TCPA are
+    those of still water (the speeds through the water, the approach over ground)."""
+    base = replace(load("imazu02"), time_limit=30.0)
+    runs = {}
+    for name, env in (("still", CALM), ("current", uniform(0.25, direction_deg))):
+        e = Engine(replace(base, environment=env), 1, options=STILL, seed=0)
+        rows = []
+        for _ in range(40):
+            e.step(np.array([HELM_AMIDSHIPS]))
+            enc = e.state.encounters
+            rows.append((enc.raw[0].copy(), enc.code[0].copy(), enc.dcpa[0].copy(),
+                         enc.tcpa[0].copy()))
+        runs[name] = rows
+    assert any(code.any() for _, code, _, _ in runs["still"])  # the crossing is seen
+    for (r0, c0, d0, t0), (r1, c1, d1, t1) in zip(*runs.values(), strict=True):
+        np.testing.assert_array_equal(r1, r0)
+        np.testing.assert_array_equal(c1, c0)
+        np.testing.assert_allclose(d1, d0, atol=1e-9)
+        np.testing.assert_allclose(t1, t0, atol=1e-9)

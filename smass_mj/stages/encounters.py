@@ -3,7 +3,9 @@ judgement of the rudder command that the reward and the reports read.
 
 Once per step (and for reset envs at reset) every target-ship slot is classified
 (:func:`smass_mj.colregs.classify_pair`, the rules of :func:`smass_mj.colregs.classify`)
-and latched: an encounter keeps the class it started with until its risk of collision
+and latched (each ship on its heading at its speed through the water, the closest approach
+predicted over ground, so a current both ships feel moves neither the classes nor the
+CPA): an encounter keeps the class it started with until its risk of collision
 ends, so a give-way turn, which moves the relative bearing, does not flip the class
 mid-manoeuvre (:func:`smass_mj.colregs.latch`). Each env's judgement of its last rudder
 command (:class:`smass_mj.state.Judgement`):
@@ -43,37 +45,42 @@ def encounters(state: State, params: StepParams, ids: np.ndarray | None = None) 
     """Classify, latch and judge every env's encounters (or those of envs ``ids``)."""
     s = state
     rows = s.buffers.rows if ids is None else ids
-    _encounters(rows, s.hulls.qpos, s.hulls.qvel, s.hulls.command, s.ships.records,
-                s.sensing.records, s.encounters.records, s.judgement.records,
+    _encounters(rows, s.hulls.qpos, s.hulls.qvel, s.hulls.water, s.hulls.command,
+                s.ships.records, s.sensing.records, s.encounters.records, s.judgement.records,
                 params.encounter_gates)
 
 
 @njit(cache=True)
-def _classify(i: int, qpos: np.ndarray, qvel: np.ndarray, ships: np.ndarray,
-              enc: np.ndarray, gates: np.ndarray) -> None:
-    """Env i's slots: class, CPA, bearing and distance of each, and the latch."""
+def _classify(i: int, qpos: np.ndarray, qvel: np.ndarray, water: np.ndarray,
+              ships: np.ndarray, enc: np.ndarray, gates: np.ndarray) -> None:
+    """Env i's slots: class, CPA, bearing and distance of each, and the latch. Each ship
+    moves along its heading at its speed through the water (the current ``water`` where
+    it is taken off its velocity over ground), and its closest approach is predicted over
+    ground (the two currents' difference added to the relative velocity): in still
+    water, the heading and the speed."""
     ox, oy, psi = qpos[i, 0, 0], qpos[i, 0, 1], qpos[i, 0, 2]
     co, so = math.cos(psi), math.sin(psi)
-    own_speed = math.hypot(qvel[i, 0, 0], qvel[i, 0, 1])
+    own_speed = math.hypot(qvel[i, 0, 0] - water[i, 0, 0], qvel[i, 0, 1] - water[i, 0, 1])
     for k in range(ships.shape[1]):
         tx, ty, tpsi = qpos[i, k + 1, 0], qpos[i, k + 1, 1], qpos[i, k + 1, 2]
-        ts_speed = math.hypot(qvel[i, k + 1, 0], qvel[i, k + 1, 1])
+        ts_speed = math.hypot(qvel[i, k + 1, 0] - water[i, k + 1, 0],
+                              qvel[i, k + 1, 1] - water[i, k + 1, 1])
         e = enc[i, k]
         e.raw, e.dcpa, e.tcpa, e.bearing = classify_pair(
             ox, oy, co, so, own_speed, tx, ty, math.cos(tpsi), math.sin(tpsi), ts_speed,
-            gates)
+            gates, water[i, k + 1, 0] - water[i, 0, 0], water[i, k + 1, 1] - water[i, 0, 1])
         if not (e.code != 0 and e.raw != 0):  # the latch: keep the class while it lasts
             e.code = e.raw
         e.distance = math.hypot(tx - ox, ty - oy)
 
 
 @njit(cache=True)
-def _encounters(rows: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, command: np.ndarray,
-                ships: np.ndarray, sensing: np.ndarray, enc: np.ndarray,
+def _encounters(rows: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, water: np.ndarray,
+                command: np.ndarray, ships: np.ndarray, sensing: np.ndarray, enc: np.ndarray,
                 judgement: np.ndarray, gates: np.ndarray) -> None:
     rudder_tol, close_quarters, safe_distance = gates[7], gates[8], gates[9]
     for i in rows:
-        _classify(i, qpos, qvel, ships, enc, gates)
+        _classify(i, qpos, qvel, water, ships, enc, gates)
         cmd = command[i, 0]
         j = judgement[i]
         has_ships = False

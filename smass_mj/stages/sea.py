@@ -13,7 +13,10 @@ is then exactly the still-water one). It runs, per decision:
    substep's generalized force (:class:`~smass_mj.stages.sea_forcing.SeaForcing`,
    added to the steering gear's plan as :func:`~smass_mj.stages.sea_forcing.merge_plan`
    does);
-3. :meth:`SeaStages.measure` (after termination): what the policy observes, from the true
+3. :meth:`SeaStages.current_at_hulls` (after the physics): the current where each hull
+   now is, for the encounters stage, which compares the ships' speeds through the water
+   and predicts their closest approach over ground;
+4. :meth:`SeaStages.measure` (after termination): what the policy observes, from the true
    state: noisy, held and delayed ranges, the noisy own pose, and the target ships'
    AIS-like reports (:class:`~smass_mj.stages.sea_sensing.Sensing`), with the target's
    distance and bearing and the target ships' encounters recomputed from them. Progress,
@@ -124,7 +127,7 @@ def measured_copy(state: State) -> State:
     """A state for the observation: its own hull poses, sensing, goals and encounters
     (the measured ones), the rest shared with ``state``."""
     h = state.hulls
-    hulls = Hulls(h.qpos.copy(), h.qvel.copy(), h.ctrl, h.rudder, h.command)
+    hulls = Hulls(h.qpos.copy(), h.qvel.copy(), h.ctrl, h.rudder, h.command, h.water)
     return replace(state, hulls=hulls, own=OwnShip.of(hulls),
                    goals=_copy_group(state.goals), sensing=_copy_group(state.sensing),
                    encounters=_copy_group(state.encounters),
@@ -245,6 +248,13 @@ class SeaStages:
         if f is None or not f.active:
             return
         f.add_to(plan, state.hulls.qpos, state.hulls.qvel, state.episode.time)
+
+    def current_at_hulls(self, state: State) -> None:
+        """The current where every hull is now into ``state.hulls.water`` (what the
+        encounters stage reads for the ships' speeds through the water); call after the
+        physics and, at a reset, before its encounters."""
+        if self.forcing is not None:
+            self.forcing.current_now(state.hulls.qpos, state.episode.time, state.hulls.water)
 
     def water(self, state: State, k: int) -> np.ndarray | None:
         """The water's velocity at every hull in the middle of physics substep ``k`` of

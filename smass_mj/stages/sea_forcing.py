@@ -211,6 +211,17 @@ class SeaForcing:
         out[:, :, 2] = rate.reshape(out.shape[0], out.shape[1])
         return True
 
+    def current_now(self, qpos: np.ndarray, time: np.ndarray, out: np.ndarray) -> None:
+        """The current (u/s, world) at every hull's position ``qpos`` (nsim, H, 3) at the
+        simulations' ``time`` (nsim,) s, into ``out`` (nsim, H, 2); zeros where no
+        simulation has a current."""
+        if not self._acting[0]:
+            out[:] = 0.0
+            return
+        flow, rate = self._flow
+        self.current.sample(self.env_of, qpos[:, :, :2].reshape(-1, 2), time, flow, rate)
+        out[:] = flow.reshape(out.shape)
+
     def plan(self, position: np.ndarray, heading: np.ndarray, velocity: np.ndarray,
              yaw_rate: np.ndarray, time: np.ndarray) -> np.ndarray:
         """The sea's generalized forces of the coming decision's substeps, (nsim, S, 3 H),
