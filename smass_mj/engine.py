@@ -35,7 +35,7 @@ from smass_mj.options import (
 from smass_mj.params import SensorParams, ShipParams
 from smass_mj.safety.params import load_safety
 from smass_mj.scenarios import Scenario, ScenarioSource
-from smass_mj.scenarios.limits import MAX_ADVANCE_PER_STEP, check_ship
+from smass_mj.scenarios.limits import MAX_ADVANCE_PER_STEP, MAX_WAYPOINTS, check_ship
 from smass_mj.stages import observation
 from smass_mj.stages.command import command
 from smass_mj.stages.encounters import encounters
@@ -62,7 +62,7 @@ from smass_mj.state import (
     State,
     TargetShips,
 )
-from smass_mj.traffic import MAX_WAYPOINTS, place_target_ships
+from smass_mj.traffic import place_target_ships
 from smass_mj.world import WorldIndex, build_world, write_layout
 
 __all__ = ["CONTINUOUS_RUDDER_DEG", "DISCRETE_RUDDER_DEG", "Engine", "EngineOptions",

@@ -153,11 +153,13 @@ def run_episodes(engine: Engine, actor: Actor, obs: np.ndarray, *,
 
 
 def reference_length(sc: Scenario) -> float:
-    """Length (u) of the shortest path keeping S1 from everything; NaN if none exists."""
+    """Length (u) of the shortest path keeping S1 from everything; NaN if none exists
+    (also when the planner can only keep less: its fallback path is no S1 reference)."""
     try:
-        return shortest_path(sc, sc.reward.safe_distance).length
+        path = shortest_path(sc, sc.reward.safe_distance)
     except ScenarioError:
         return math.nan
+    return path.length if path.clearance >= sc.reward.safe_distance else math.nan
 
 
 class Recorder:

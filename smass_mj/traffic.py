@@ -17,7 +17,6 @@ from smass_mj.state import State
 
 PARK_XY = 1.0e4  # parked target ships wait here (u), beyond every arena and radar
 BEHAVIOURS = {"course": 0, "waypoints": 1, "rudder": 2}
-MAX_WAYPOINTS = 8
 WAYPOINT_RADIUS = 0.5  # switch to the next waypoint within this distance (u)
 
 
@@ -34,7 +33,7 @@ def place_target_ships(state: State, i: int, sc: Scenario) -> None:
             s["active"], s["speed"] = True, ts.speed
             s["behaviour"], s["course"] = BEHAVIOURS[ts.behaviour], ts.heading
             s["fixed_rudder"] = ts.rudder
-            wps = ts.waypoints[:MAX_WAYPOINTS]
+            wps = ts.waypoints  # at most MAX_WAYPOINTS, as scenarios are checked on load
             s["n_waypoints"] = len(wps)
             if wps:
                 s["waypoints"][:len(wps)] = wps

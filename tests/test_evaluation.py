@@ -236,3 +236,21 @@ def test_videos_of_failures(tmp_path, capsys):
     assert "(collision)" in capsys.readouterr().err
     files = list(videos.glob("*.mp4"))
     assert [f.name for f in files] == ["imazu02-ep0.mp4"] and files[0].stat().st_size > 1000
+
+
+def test_no_s1_path_through_a_narrow_gap_gives_no_reference(tmp_path) -> None:
+    """A 0.8 u gap (S1 = 0.5 u needs 1 u): the planner's fallback path keeps less than
+    S1, so the records carry no shortest_path, ratio or 'shorter' flag."""
+    from smass_mj.episodes import reference_length
+
+    path = tmp_path / "gap.toml"
+    path.write_text('name = "gap"\ntime_limit = 40.0\n[arena]\nx = [-8.0, 8.0]\n'
+                    'y = [-8.0, 8.0]\n[start]\nposition = [-4.0, 0.0]\n[[targets]]\n'
+                    'position = [4.0, 0.0]\n'
+                    + "".join(f'[[obstacles]]\ntype = "box"\ncenter = [0.0, {y}]\n'
+                              'half_size = [0.2, 4.0]\n' for y in (4.4, -4.4)))
+    sc = load(path)
+    assert math.isnan(reference_length(sc))
+    rec = run([sc], Constant(2), start_jitter=(0.0, 0.0)).records[0]
+    assert rec.success  # straight through the gap
+    assert math.isnan(rec.shortest_path) and math.isnan(rec.path_length_ratio)

@@ -247,6 +247,8 @@ position_noise = 0.01
 
 
 def test_a_tiny_run_writes_json_markdown_and_figure(tmp_path, monkeypatch, capsys) -> None:
+    import smass_mj.cli.suite_cmd  # noqa: F401  (bound to the real suite_scenarios first)
+
     env8 = load("env8")
     monkeypatch.setattr(suites, "suite_scenarios", lambda name, *a: ([env8], []))
     sweep_file = _write(tmp_path, TINY)

@@ -154,3 +154,17 @@ def test_bad_safety_file_is_one_line(tmp_path):
         parse_safety(data, tmp_path / "safety.toml")
     with pytest.raises(ConfigError, match="no such safety file"):
         load_safety(tmp_path / "missing.toml")
+
+
+def test_a_report_of_scenarios_with_different_s1_says_so():
+    """env8 (S1 0.5 u) beside random-encounters (S1 0.8 u): no single S1 at the top, both
+    in the title, and each episode's flags against its own S1."""
+    evaluation = run([load("env8"), load("random-encounters")], Constant(2), episodes=2,
+                     seed=0)
+    result = report.build(evaluation.records, suite=None, seed=0)
+    s1 = sorted({r.safe_distance for r in evaluation.records})
+    assert len(s1) == 2
+    assert result["safe_distance"] is None and result["safe_distances"] == s1
+    assert "S1 = 0.5, 0.8 u by scenario" in report.markdown(result)
+    assert result["summary"]["inside_s1_rate"] == pytest.approx(
+        np.mean([r.min_clearance < r.safe_distance for r in evaluation.records]))

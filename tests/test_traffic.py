@@ -77,6 +77,32 @@ def test_target_ships_follow_course_waypoints_and_fixed_rudder() -> None:
     assert e.state.hulls.qpos[0, 2, 2] == pytest.approx(held, abs=0.005)
 
 
+def test_a_long_route_is_followed_to_its_last_waypoint_then_its_last_leg_held() -> None:
+    """Ten waypoints (more than a handful): each comes within WAYPOINT_RADIUS in turn,
+    and after the last the ship holds the last leg's course (here due north)."""
+    from smass_mj.traffic import WAYPOINT_RADIUS
+
+    route = ((4, 0), (4, 4), (0, 4), (0, 8), (4, 8), (4, 12), (0, 12), (0, 16), (4, 16),
+             (4, 20))
+    ship = TargetShip("long", 0.0, 0.0, heading=0.0, speed=0.5, behaviour="waypoints",
+                      waypoints=tuple((float(x), float(y)) for x, y in route))
+    sc = Scenario("route", Arena(-10, 15, -5, 40), -8.0, -4.0, 0.0, (Target(-8.0, 30.0),),
+                  target_ships=(ship,), time_limit=500.0)
+    e = _engine(sc)
+    nearest = np.full(len(route), np.inf)
+    for _ in range(700):
+        _steps(e, HOLD, 1)
+        p = e.state.hulls.qpos[0, 1, :2]
+        nearest = np.minimum(nearest, np.hypot(*(np.array(route, float) - p).T))
+        if e.state.ships.wp_index[0, 0] == len(route):
+            break
+    assert e.state.ships.wp_index[0, 0] == len(route)
+    assert (nearest < WAYPOINT_RADIUS).all()
+    _steps(e, HOLD, 40)  # the autopilot settles on the last leg's course, 90 deg
+    heading = e.state.hulls.qpos[0, 1, 2]
+    assert math.cos(heading - math.pi / 2) == pytest.approx(1.0, abs=1e-4)
+
+
 # --- latch and compliance ---------------------------------------------------------------
 
 def test_latch_holds_the_head_on_class_through_the_give_way_turn() -> None:

@@ -70,7 +70,7 @@ def build(records: Sequence[EpisodeRecord], *, suite: str | None, seed: int,
         "policies": sorted({r.policy for r in records}),
         "colregs_threshold": COMPLIANCE_THRESHOLD,
         "shield": any(r.shield for r in records),
-        "safe_distance": records[0].safe_distance if records else None,
+        **safe_distances(records),
         **{k: total[k] for k in ("episodes", "success_rate", "collision_rate",
                                  "timeout_rate")},
         "summary": total,
@@ -99,9 +99,22 @@ def safety_rows(report: dict[str, Any]) -> list[list[str]]:
     return out
 
 
+def safe_distances(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
+    """The report's ``safe_distance`` (S1, u, shared by every record; null when the
+    scenarios' differ) and ``safe_distances`` (each distinct S1, ascending): each
+    episode's S1 metrics use its own scenario's S1."""
+    values = sorted({r.safe_distance for r in records})
+    return {"safe_distance": values[0] if len(values) == 1 else None,
+            "safe_distances": values}
+
+
 def _safety_title(report: dict[str, Any]) -> str:
     s1 = report.get("safe_distance")
     shield = "with the safety filter" if report.get("shield") else "no safety filter"
+    several = report.get("safe_distances") or []
+    if s1 is None and len(several) > 1:
+        values = ", ".join(f"{v:g}" for v in several)
+        return f"safety: S1 = {values} u by scenario (each episode against its own), {shield}"
     return f"safety: S1 = {s1:g} u, {shield}" if s1 is not None else f"safety: {shield}"
 
 

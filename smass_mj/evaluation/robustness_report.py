@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from smass_mj.episodes import EpisodeRecord
+from smass_mj.evaluation.report import safe_distances
 from smass_mj.evaluation.robustness import FACTORS, Sweep, Variant, level_label
 from smass_mj.evaluation.runner import DEFAULT_MAX_ENVS, run, summary
 from smass_mj.policies import BUNDLED, bundled_path
@@ -138,13 +139,12 @@ def build(sweep: Sweep, variants: Sequence[Variant], records: dict[str, list[Epi
                 errors.append(f"error: {policy}: {r.scenario} episode {r.episode}: {r.error}")
         results[policy] = {f: _factor_rows(sweep, f, variants, groups) for f in factors}
     plain = list(dict.fromkeys(v.plain for v in variants))
-    first = next((rs[0] for rs in records.values() if rs), None)
     return {
         "format": FORMAT, "version": VERSION, "suite": "robustness", "seed": seed,
         "episodes": episodes, "shield": shield, "sweep": sweep.source,
         "scenarios": plain, "variants": len(variants) // max(len(plain), 1),
         "policies": list(records),
-        "safe_distance": first.safe_distance if first is not None else None,
+        **safe_distances([r for rs in records.values() for r in rs]),
         "factors": {f: {"unit": sweep.factors[f].unit, "levels": list(sweep.factors[f].levels),
                         "directions": list(sweep.factors[f].directions)} for f in factors},
         "directions_deg": {d: math.degrees(a) for d, a in sweep.directions.items()},

@@ -6,7 +6,9 @@ paper's rudder angles [-45, -25, 0, 25, 45] deg, or a continuous a in [-1, 1] sc
 behaviour (:class:`smass_mj.state.TargetShips`):
 
 - ``waypoints``: line-of-sight guidance: the course points at the current waypoint, the
-  next one becomes current within WAYPOINT_RADIUS; after the last the course is held;
+  next one becomes current within WAYPOINT_RADIUS; after the last the ship holds the last
+  leg's course (from the waypoint before it; after a single waypoint, the bearing it
+  last steered for);
 - ``course`` (and ``waypoints``): a heading autopilot holds the course. With
   T r' + r = -K delta, the command delta = -(kp e - kd r) / K (e = course - psi) gives
   T psi'' + (1 + kd) psi' + kp psi = kp course, critically damped at natural frequency
@@ -117,6 +119,9 @@ def _guide(qpos: np.ndarray, qvel: np.ndarray, command: np.ndarray, ships: np.nd
                 s.wp_index += close
                 if not close:
                     s.course = math.atan2(dy, dx)
+                elif s.wp_index == s.n_waypoints and w > 0:  # the last: hold its leg's course
+                    s.course = math.atan2(s.waypoints[w, 1] - s.waypoints[w - 1, 1],
+                                          s.waypoints[w, 0] - s.waypoints[w - 1, 0])
             err = (s.course - psi + math.pi) % (2 * math.pi) - math.pi
             cmd = -(kp * err - kd * qvel[i, k + 1, 2]) / gain
             if s.behaviour == _RUDDER:
