@@ -78,6 +78,15 @@ class _Scene:
     layout: Scenario | None = None
 
 
+def not_copyable(what: str) -> TypeError:
+    """The error of pickling or copying ``what``: an engine or an env over one."""
+    return TypeError(f"{what} cannot be pickled or copied: its state is views of MuJoCo's "
+                     "buffers, which a copy would not follow; to use an env in another "
+                     "process pass a function that makes it (as gymnasium's AsyncVectorEnv "
+                     "takes), to branch an episode make a new env with the same arguments "
+                     "and seed and replay the actions")
+
+
 class Engine:
     """Batched SMASS simulation of ``num_envs`` envs; the state is :attr:`state`.
 
@@ -283,10 +292,10 @@ class Engine:
         return self.mix.arena_bounds()
 
     def __deepcopy__(self, memo: dict[int, Any]) -> Engine:
-        raise TypeError("an smass-mj engine (and an env over one) cannot be deep-copied: "
-                        "its state is views of MuJoCo's buffers, which a copy would not "
-                        "follow; make a new env with the same arguments and seed and "
-                        "replay the actions")
+        raise not_copyable("an smass-mj engine (and an env over one)")
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        raise not_copyable("an smass-mj engine")
 
     def scene(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Env i as renders draw it: the scene world (the physics world plus water, hull

@@ -6,8 +6,10 @@ The paper's action space (Section 4.1): rudder angles in degrees, port negative.
 
 from __future__ import annotations
 
+import inspect
 import numbers
 from dataclasses import dataclass
+from typing import Any
 
 DISCRETE_RUDDER_DEG = (-45.0, -25.0, 0.0, 25.0, 45.0)
 CONTINUOUS_RUDDER_DEG = 45.0  # a continuous action a in [-1, 1] commands a * this
@@ -103,7 +105,8 @@ def engine_options(observation: str = "default", reward: str = "default",
                    start_jitter: tuple[float, float] | None = None, target_ship_obs: int = 0,
                    n_substeps: int = 2, timestep: float = 0.1,
                    layout_pool: int = 1024, layout_seed: int = 0, shield: bool = False,
-                   velocity_obs: bool = False, course_obs: bool = False) -> EngineOptions:
+                   velocity_obs: bool = False, course_obs: bool = False,
+                   **unknown: Any) -> EngineOptions:
     """Build engine options from the env keyword arguments (see docs/env.md).
 
     ``rudder_rate`` is the steering-gear rate in deg/s (``float("inf")``: the ideal command
@@ -112,8 +115,14 @@ def engine_options(observation: str = "default", reward: str = "default",
     ``layout_pool`` and ``layout_seed`` choose a generator's layouts. ``shield``
     puts the safety filter before each decision (docs/evaluation.md); ``velocity_obs``
     appends the own ship's velocity over ground in body axes and ``course_obs`` the
-    current target's bearing from the course over ground (docs/env.md).
+    current target's bearing from the course over ground (docs/env.md). Any other
+    keyword is a TypeError that lists the options.
     """
+    if unknown:
+        known = [n for n in inspect.signature(engine_options).parameters if n != "unknown"]
+        raise TypeError(f"unknown env option(s) {', '.join(map(repr, unknown))}; the env "
+                        f"takes scenario, seed and {', '.join(known)} (docs/env.md; a "
+                        "scenario's time limit and ship are its file's)")
     opts = EngineOptions(observation=observation, reward=reward, action=action,
                          rudder_rate=rudder_rate, target_ship_obs=target_ship_obs,
                          n_substeps=n_substeps, timestep=timestep, layout_pool=layout_pool,

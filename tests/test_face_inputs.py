@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -96,3 +98,21 @@ def test_stepping_an_ended_episode_raises_until_reset() -> None:
         env.step(0)
     env.reset(seed=1)
     env.step(2)
+
+
+def test_huge_and_misshapen_actions_are_named_as_given() -> None:
+    """An action far out of range is reported as it was given (no cast that wraps it or
+    warns), and a dm_env action of the wrong shape by its own shape."""
+    import warnings
+
+    env = ShipEnv("env1")
+    env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for action, shown in ((1e19, "1e+19"), (np.uint64(2**63 + 2), "9223372036854775810")):
+            with pytest.raises(ValueError, match=f"in 0..4, got \\[{re.escape(shown)}\\]"):
+                env.step(action)
+    dm = suite.load("env1")
+    dm.reset()
+    with pytest.raises(ValueError, match=r"of shape \(\), got shape \(1,\)"):
+        dm.step(np.array([2]))

@@ -343,7 +343,7 @@ def test_two_files_of_one_scenario_name_are_named_apart(tmp_path: Path, capsys) 
     assert "two scenarios are named 'same'" in err and "a/s.toml" in err
 
 
-def test_deep_copies_of_the_faces_are_refused() -> None:
+def test_copies_and_pickles_of_the_faces_are_refused() -> None:
     """A deep copy would keep the views of the original's MuJoCo buffers in name only:
     the copy's ship stood still while its infos showed the original's."""
     import copy
@@ -354,6 +354,13 @@ def test_deep_copies_of_the_faces_are_refused() -> None:
     env = ShipEnv("env1")
     env.reset(seed=0)
     venv = make_vec("env1", 2)
+    import pickle
+
     for face in (env, venv, suite.load("env1")):
-        with pytest.raises(TypeError, match="cannot be deep-copied"):
+        with pytest.raises(TypeError, match="cannot be pickled or copied"):
             copy.deepcopy(face)
+        with pytest.raises(TypeError, match="cannot be pickled or copied"):
+            pickle.dumps(face)
+    for face in (env, venv):  # a shallow copy would share the engine
+        with pytest.raises(TypeError, match="cannot be pickled or copied"):
+            copy.copy(face)

@@ -216,3 +216,45 @@ def test_region_of_interest_zooms_on_open_water() -> None:
     assert region_of_interest(load("env1")) == (-3.8, 4.8, -8.8, 8.8)  # the whole arena
     xmin, xmax, ymin, ymax = region_of_interest(load("imazu05"))
     assert xmax - xmin < 20 and ymax - ymin < 25  # not the 50 x 50 u arena
+
+
+FORKED_RENDER = """
+import multiprocessing as mp
+import os
+from smass_mj.envs import ShipEnv
+
+def child(q):
+    env = ShipEnv("env1", render_mode="rgb_array")
+    env.reset(seed=0)
+    try:
+        env.render()
+        q.put("rendered")
+    except Exception as e:
+        q.put(f"{type(e).__name__}: {e}")
+
+if __name__ == "__main__":
+    env = ShipEnv("env1", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.render()
+    q = mp.get_context("fork").Queue()
+    p = mp.get_context("fork").Process(target=child, args=(q,))
+    p.start()
+    print(q.get(timeout=90))
+    p.join(30)
+"""
+
+
+def test_a_render_in_a_process_forked_after_egl_is_refused_not_hung(tmp_path: Path,
+                                                                      gl_ok: None) -> None:
+    """EGL after a fork from a process that has rendered waits forever: the forked
+    process's render says what to do instead."""
+    import subprocess
+    import sys
+
+    if gl.select_backend() != "egl":
+        pytest.skip("EGL only")
+    script = tmp_path / "forked.py"
+    script.write_text(FORKED_RENDER)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=180, env={**os.environ, "MUJOCO_GL": "egl"})
+    assert "GLBackendError" in out.stdout and "'spawn'" in out.stdout, out.stdout + out.stderr

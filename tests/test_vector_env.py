@@ -248,3 +248,106 @@ def test_engine_reset_rejects_bad_env_ids():
             e.reset(bad)
     np.testing.assert_array_equal(before, e.backend.batch.state)
     assert e.reset([]).shape == (0, e.observation_space.shape[0])
+
+
+def _env1(time_limit: float):
+    from dataclasses import replace
+
+    from smass_mj.scenarios import load
+
+    return replace(load("env1"), time_limit=time_limit)
+
+
+def _episodes(venv, steps: int, action: int = 2) -> list[list[list[bytes]]]:
+    """Each sub-env's episodes as lists of observations (bytes), first to last."""
+    from gymnasium.vector import AutoresetMode
+
+    obs, _ = venv.reset(seed=4)
+    n = venv.num_envs
+    done_eps: list[list[list[bytes]]] = [[] for _ in range(n)]
+    current = [[o.tobytes()] for o in obs]
+    started = np.zeros(n, dtype=bool)  # NEXT_STEP: this step's obs starts an episode
+    for _ in range(steps):
+        obs, _, term, trunc, infos = venv.step(np.full(n, action))
+        for i in range(n):
+            if venv.autoreset_mode == AutoresetMode.SAME_STEP and (term[i] or trunc[i]):
+                current[i].append(infos["final_obs"][i].tobytes())
+                done_eps[i].append(current[i])
+                current[i] = [obs[i].tobytes()]
+            elif started[i]:
+                current[i] = [obs[i].tobytes()]
+            else:
+                current[i].append(obs[i].tobytes())
+                if term[i] or trunc[i]:
+                    done_eps[i].append(current[i])
+        started = (term | trunc) if venv.autoreset_mode == AutoresetMode.NEXT_STEP else \
+            np.zeros(n, dtype=bool)
+    return done_eps
+
+
+def test_next_step_autoreset_runs_the_same_episodes_one_step_later():
+    """NEXT_STEP: the ended episode's last observation comes at its last step, the next
+    step is the new episode's reset (action ignored, reward 0, no flag); every sub-env's
+    episodes are those of SAME_STEP (still water: no random numbers per step)."""
+    short = _env1(6.0)
+    same = _episodes(make_vec(short, 3), 120)
+    nxt = make_vec(short, 3, autoreset_mode="next_step")
+    assert nxt.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    later = _episodes(nxt, 123)
+    for a, b in zip(same, later, strict=True):
+        assert len(b) >= len(a) >= 3
+        assert a == b[:len(a)]
+    nxt.reset(seed=0)
+    while True:
+        _, reward, term, trunc, _ = nxt.step(np.full(3, 4))
+        if (term | trunc).any():
+            break
+    ended = term | trunc
+    _, reward, term, trunc, info = nxt.step(np.full(3, 4))
+    assert (reward[ended] == 0).all() and not (term | trunc)[ended].any()
+    assert (info["time"][ended] == 0).all() and (info["time"][~ended] > 0).all()
+
+
+def test_gymnasiums_vector_observation_wrappers_run_in_next_step_mode():
+    from gymnasium.wrappers import vector as vw
+
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        vw.NormalizeObservation(make_vec("env1", 2))
+    venv = vw.NormalizeObservation(make_vec("env1", 2, autoreset_mode="NextStep"))
+    venv.reset(seed=0)
+    for _ in range(40):
+        obs, *_ = venv.step(np.full(2, 3))
+    assert np.isfinite(obs).all()
+    via_make = gym.make_vec("smass_mj/Ship-v0", num_envs=2,
+                            vectorization_mode="vector_entry_point",
+                            autoreset_mode=gym.vector.AutoresetMode.NEXT_STEP)
+    assert via_make.unwrapped.autoreset_mode == gym.vector.AutoresetMode.NEXT_STEP
+
+
+def test_disabled_autoreset_resets_only_the_masked_sub_envs():
+    venv = make_vec(_env1(1.0), 3, autoreset_mode="disabled")
+    obs0, _ = venv.reset(seed=1)
+    for _ in range(5):
+        _, _, term, trunc, info = venv.step(np.full(3, 2))
+    assert trunc.all()  # 1 s: every episode ends, none is reset
+    obs, info = venv.reset(options={"reset_mask": np.array([True, False, True])})
+    assert info["time"].tolist() == [0.0, 1.0, 0.0]
+    assert np.array_equal(obs[1], venv.engine.observe()[1])
+    for bad in (np.array([True, False]), np.array([1, 0, 1])):
+        with pytest.raises(ValueError, match="reset_mask must be"):
+            venv.reset(options={"reset_mask": bad})
+    with pytest.raises(ValueError, match="for autoreset_mode DISABLED"):
+        make_vec("env1", 2).reset(options={"reset_mask": np.ones(2, bool)})
+
+
+def test_vector_env_arguments_it_cannot_honour_are_refused():
+    with pytest.raises(ValueError, match="renders no frames"):
+        gym.make_vec("smass_mj/Ship-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                     render_mode="rgb_array")
+    with pytest.raises(ValueError, match="autoreset_mode must be one of"):
+        make_vec("env1", 2, autoreset_mode="sometimes")
+    with pytest.raises(TypeError, match="unknown env option.*'time_limit'.*takes scenario"):
+        make_vec("env1", 2, time_limit=5.0)
+    venv = make_vec("env1", 2)
+    venv.reset(seed=7)
+    assert venv.np_random_seed == 7

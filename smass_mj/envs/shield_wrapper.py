@@ -17,6 +17,7 @@ import numpy as np
 
 from smass_mj.engine import Engine
 from smass_mj.safety.params import load_safety
+from smass_mj.stages.command import one_action
 from smass_mj.stages.shield import Shield, shield
 
 
@@ -35,8 +36,7 @@ class ShieldWrapper(gym.ActionWrapper):
         self.shield = _filter(self.engine)
 
     def action(self, action: Any) -> Any:
-        a = np.asarray(action)
-        batch = a.reshape((1,) + a.shape)
+        batch = one_action(action, self.action_space.shape, self.engine.options.action)
         out = shield(self.engine.observed_state, self.engine.params, self.shield, batch)
         if out is batch:
             return action

@@ -7,21 +7,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from smass_mj.engine import Engine
+from smass_mj.engine import Engine, not_copyable
 from smass_mj.envs.pixels import PixelObservations, split_options
 from smass_mj.errors import SimulationError
 from smass_mj.options import engine_options
 from smass_mj.params import ShipParams
 from smass_mj.scenarios import ScenarioSource
-
-
-def real_actions(action: Any) -> np.ndarray:
-    """``action`` as an array, refusing complex numbers (their imaginary part would be
-    dropped without a word)."""
-    a = np.asarray(action)
-    if np.iscomplexobj(a):
-        raise ValueError(f"actions must be real numbers, got {a.dtype} {a.tolist()!r}")
-    return a
+from smass_mj.stages.command import one_action
 
 
 def check_reset_options(options: Any) -> None:
@@ -88,13 +80,8 @@ class ShipEnv(gym.Env):
         if self._ended:  # stepping on would charge the end again (a collision's penalty)
             raise RuntimeError("the episode has ended (terminated or truncated); call reset() "
                                "to start the next one")
-        a = real_actions(action)
-        want = self.action_space.shape
-        if a.shape != want:
-            kind = "a discrete action (an integer 0..4)" \
-                if self.engine.options.action == "discrete" else "a continuous action"
-            raise ValueError(f"expected {kind} of shape {want}, got shape {a.shape}")
-        obs, reward, terminated, truncated = self.engine.step(a.reshape((1,) + a.shape))
+        batch = one_action(action, self.action_space.shape, self.engine.options.action)
+        obs, reward, terminated, truncated = self.engine.step(batch)
         if self.engine.failed[0]:
             raise SimulationError(self.engine.failure(0) + "; reset() starts a new one")
         if self._renderer is not None:
@@ -118,6 +105,9 @@ class ShipEnv(gym.Env):
             w, h, cam = self._render_args
             self._renderer = SceneRenderer(self.engine, width=w, height=h, camera=cam)
         return self._renderer.frame()
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        raise not_copyable("an smass-mj env")
 
     def close(self) -> None:
         if self.pixels is not None:  # kept: observing after close() raises

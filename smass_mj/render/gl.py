@@ -55,6 +55,7 @@ ctx.free()
 
 _chosen: str | None = None
 _set_aside: str | None = None  # an unknown MUJOCO_GL removed from the environment
+_egl_made_in: int | None = None  # the process that made this module's first EGL context
 
 
 def set_aside_unknown_backend() -> None:
@@ -163,8 +164,20 @@ def context_class(backend: str) -> Any:
 
 
 def create_context(width: int, height: int) -> Any:
-    """A current off-screen GL context of at least ``width`` x ``height``."""
+    """A current off-screen GL context of at least ``width`` x ``height``.
+
+    A process forked from one that has made an EGL context cannot make one (the driver's
+    state copied by the fork makes the call wait forever): GLBackendError says so
+    instead."""
+    global _egl_made_in
     backend = select_backend()
+    if backend == "egl" and _egl_made_in not in (None, os.getpid()):
+        raise GLBackendError(
+            f"this process was forked from one (pid {_egl_made_in}) that has rendered "
+            "with EGL, where a new EGL context waits forever; start rendering processes "
+            "with the 'spawn' or 'forkserver' method (gymnasium's AsyncVectorEnv(..., "
+            "context='spawn'), multiprocessing.get_context('spawn')), or fork before the "
+            "first render")
     cls = context_class(backend)
     failure = None
     with _quiet_unraisable():
@@ -177,6 +190,8 @@ def create_context(width: int, height: int) -> Any:
         pkgs = PACKAGES.get(backend, f"{PACKAGES['egl']} or {PACKAGES['osmesa']}")
         raise GLBackendError(f"MUJOCO_GL={backend}: cannot create an OpenGL context "
                              f"({failure}); install {pkgs}, or {ADVICE}")
+    if backend == "egl" and _egl_made_in is None:
+        _egl_made_in = os.getpid()
     return ctx
 
 

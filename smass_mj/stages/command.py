@@ -46,6 +46,26 @@ def command(state: State, params: StepParams, actions: Any) -> None:
                params.ship.rudder_limit)
 
 
+def real_actions(action: Any) -> np.ndarray:
+    """``action`` as an array, refusing complex numbers (their imaginary part would be
+    dropped without a word)."""
+    a = np.asarray(action)
+    if np.iscomplexobj(a):
+        raise ValueError(f"actions must be real numbers, got {a.dtype} {a.tolist()!r}")
+    return a
+
+
+def one_action(action: Any, shape: tuple[int, ...], kind: str) -> np.ndarray:
+    """A single env's ``action`` checked against its action space's ``shape`` (of
+    ``kind`` discrete or continuous), as the engine's batch of one."""
+    a = real_actions(action)
+    if a.shape != shape:
+        what = "a discrete action (an integer 0..4)" if kind == "discrete" \
+            else "a continuous action"
+        raise ValueError(f"expected {what} of shape {shape}, got shape {a.shape}")
+    return a.reshape((1,) + a.shape)
+
+
 def rudder_commands(actions: Any, params: StepParams, n: int) -> np.ndarray:
     """Validate the actions of ``n`` envs and turn them into rudder commands (rad).
 
@@ -62,6 +82,8 @@ def rudder_commands(actions: Any, params: StepParams, n: int) -> np.ndarray:
                     not np.all(np.isfinite(a)) or np.any(a != np.round(a)))):
                 raise ValueError(f"discrete actions must be integers in 0..4, got "
                                  f"{a.tolist()}")
+            if np.any((a < 0) | (a > 4)):  # before the cast, which would wrap or warn
+                raise ValueError(f"discrete actions must be in 0..4, got {a.tolist()}")
             a = a.astype(np.int64)
         angles = np.empty(n)
         if not _discrete_angles(a.reshape(n), params.discrete_rudder, angles):

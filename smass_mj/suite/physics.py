@@ -26,6 +26,7 @@ from smass_mj.errors import SmassError
 from smass_mj.info import FIELDS
 from smass_mj.options import EngineOptions
 from smass_mj.scenarios import ScenarioSource
+from smass_mj.stages.command import one_action
 
 DEFAULT_CAMERA = "own_chase"  # the own ship's chase camera (assets/mjcf/ship.xml)
 
@@ -77,8 +78,9 @@ class Physics(control.Physics):
                              f"be 1, got {n_sub_steps}")
         if self._control is None:
             raise ValueError("step() before set_control(): no action to apply")
-        a = self._control
-        obs, reward, terminated, truncated = self.engine.step(a.reshape((1,) + a.shape))
+        batch = one_action(self._control, self.engine.action_space.shape,
+                           self.engine.options.action)
+        obs, reward, terminated, truncated = self.engine.step(batch)
         self.observation = obs[0]
         self.reward = float(reward[0])
         self.terminated = bool(terminated[0])
