@@ -403,6 +403,15 @@ def test_a_run_whose_policy_turns_nan_stops_with_its_last_finite_checkpoint(
     assert saved["trainer"]["global_step"] == 512
     assert all(bool(torch.isfinite(v).all()) for v in saved["policy"]["weights"].values())
     assert not (run / "policy.safetensors").exists()
+    # a checkpoint that holds NaN (written by hand here) is refused before any work
+    name = next(iter(saved["policy"]["weights"]))
+    saved["policy"]["weights"][name] = torch.full_like(saved["policy"]["weights"][name],
+                                                       float("nan"))
+    ckpt.save_checkpoint(run / "checkpoint.pt", saved)
+    rows = (run / "metrics.csv").read_text()
+    with pytest.raises(ConfigError, match="NaN.*nothing to resume from"):
+        run_training(None, None, 4096, 0, None, None, [], None, True, run, make_toy_vec)
+    assert (run / "metrics.csv").read_text() == rows
 
 
 # --- 9: MUJOCO_GL -----------------------------------------------------------------------------

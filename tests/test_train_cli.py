@@ -78,3 +78,45 @@ def test_a_reward_override_reaches_the_engine_and_the_run(tmp_path):
     env = make_vec(training_sources(config), 3, seed=0)
     assert env.engine.mix.reward.ship_proximity == 4.0
     env.close()
+
+
+QUICK = ["--steps", "256", "--envs", "2", "--set", "algo.num_steps=128",
+         "--set", "algo.num_minibatches=2", "--quiet", "--eval-episodes", "0"]
+
+
+def test_a_directory_that_only_looks_like_a_run_is_not_written(tmp_path, capsys):
+    """Another tool's config.toml (and files beside it) are not a run that stopped
+    before its first checkpoint: refused, nothing touched."""
+    d = tmp_path / "d"
+    (d / "tb").mkdir(parents=True)
+    files = {d / "config.toml": "[tool.black]\nline-length = 88\n",
+             d / "metrics.csv": "precious\n", d / "tb" / "mine.txt": "keep\n"}
+    for path, text in files.items():
+        path.write_text(text)
+    assert main(["train", "env1", "--out", str(d), *QUICK]) == 2
+    assert "not a smass-mj run's" in capsys.readouterr().err
+    assert all(path.read_text() == text for path, text in files.items())
+
+
+def test_resume_reads_the_runs_scenario_file_from_anywhere_and_refuses_a_changed_one(
+        tmp_path, monkeypatch, capsys):
+    from smass_mj.paths import SCENARIOS_DIR
+
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    (work / "sc").mkdir(parents=True)
+    (elsewhere / "sc").mkdir(parents=True)
+    text = (SCENARIOS_DIR / "env1.toml").read_text()
+    (work / "sc" / "mine.toml").write_text(text.replace('name = "env1"', 'name = "mine"'))
+    (elsewhere / "sc" / "mine.toml").write_text("not the run's scenario")
+    monkeypatch.chdir(work)
+    assert main(["train", "sc/mine.toml", "--out", str(tmp_path / "run"), *QUICK]) == 0
+    config = (tmp_path / "run" / "config.toml").read_text()
+    assert f'scenario = "{work / "sc" / "mine.toml"}"' in config
+    monkeypatch.chdir(elsewhere)
+    assert main(["train", "--resume", str(tmp_path / "run"), "--steps", "512", "--quiet",
+                 "--eval-episodes", "0"]) == 0
+    (work / "sc" / "mine.toml").write_text(text.replace('name = "env1"', 'name = "moved"'))
+    capsys.readouterr()
+    assert main(["train", "--resume", str(tmp_path / "run"), "--steps", "768", "--quiet",
+                 "--eval-episodes", "0"]) == 2
+    assert "has changed since the run's checkpoint" in capsys.readouterr().err

@@ -31,6 +31,7 @@ one file retrains on the same layouts with other weights. A run directory's
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -132,6 +133,32 @@ class TrainConfig:
             lines += ["", "[reward]"] + [f"{k} = {_toml_value(v)}"
                                          for k, v in self.reward.items()]
         return "\n".join(lines) + "\n"
+
+
+def _user_files(spec: str) -> list[str]:
+    """The parts of a '+'-separated scenario spec that are files (not built-in names)."""
+    return [part for part in spec.split("+")
+            if Path(part).suffix == ".toml" or "/" in part or Path(part).exists()]
+
+
+def anchored_scenarios(spec: str) -> str:
+    """``spec`` with every scenario file as an absolute path (built-in names as they
+    are), so that a resumed run reads the same files from any directory."""
+    files = set(_user_files(spec))
+    return "+".join(str(Path(part).resolve()) if part in files else part
+                    for part in spec.split("+"))
+
+
+def scenario_digest(spec: str) -> dict[str, str]:
+    """SHA-256 of each scenario file of ``spec`` (its user files; built-ins belong to the
+    installed version), by path: what a resumed run checks it still trains on."""
+    out = {}
+    for part in _user_files(spec):
+        try:
+            out[part] = hashlib.sha256(Path(part).read_bytes()).hexdigest()
+        except OSError:
+            continue  # a file that cannot be read fails where the scenario is loaded
+    return out
 
 
 def training_sources(config: TrainConfig) -> str | list[ScenarioSource]:

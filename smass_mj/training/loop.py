@@ -64,7 +64,13 @@ from smass_mj.training.checkpoint import (
     serialize_checkpoint,
     write_checkpoint_bytes,
 )
-from smass_mj.training.config import TrainConfig, load_config, training_sources
+from smass_mj.training.config import (
+    TrainConfig,
+    anchored_scenarios,
+    load_config,
+    scenario_digest,
+    training_sources,
+)
 from smass_mj.training.policy import export_policy, policy_from_checkpoint
 from smass_mj.training.policy_check import check_values
 from smass_mj.training.ranges import check_config, check_value, steps_per_update
@@ -111,17 +117,26 @@ def run_training(
         config = load_config(run.config_path, overrides=overrides)
         if algo is not None and algo != config.algorithm:
             raise ConfigError(f"{run.path}: run uses {config.algorithm!r}, not {algo!r}")
-        if scenario_spec is not None and scenario_spec != config.scenario:
+        if scenario_spec is not None and config.scenario is not None and \
+                anchored_scenarios(scenario_spec) != anchored_scenarios(config.scenario):
             raise ConfigError(
                 f"{run.path}: run uses scenario {config.scenario!r}, not {scenario_spec!r}"
             )
         if run.checkpoint_path.exists():
             checkpoint = load_checkpoint(run.checkpoint_path)
+            _check_scenario_files(checkpoint, config, run)
+            try:  # a diverged checkpoint would train on NaN and blame the next one
+                check_values(policy_from_checkpoint(checkpoint)[1], "the policy")
+            except PolicyError as e:
+                raise ConfigError(f"{run.checkpoint_path}: {e}; nothing to resume from "
+                                  "(start a new run, or restore an earlier checkpoint)"
+                                  ) from None
     else:
         config = load_config(config_file, algo, overrides)
         config.scenario = scenario_spec or config.scenario
         if not config.scenario:
             raise ConfigError("no scenario given")
+        config.scenario = anchored_scenarios(config.scenario)
         if seed is not None or config.seed is None:  # the caller's, the file's, or 0
             config.seed = 0 if seed is None else seed
     if config.seed is None or config.seed < 0:
@@ -269,6 +284,7 @@ def _train(
             "obs_image": list(layout.image or ()),
             "action_space": action_space,
             "env_kwargs": config.env_kwargs,
+            "scenario_files": scenario_digest(config.scenario or ""),
             "config": config.to_toml(),
             "trainer": trainer.state_dict(),
             "policy": trainer.policy_state(),
@@ -463,6 +479,19 @@ def _round_to_updates(config: TrainConfig, source: str) -> None:
               f"({config.algo.num_envs} envs x {config.algo.num_steps} steps): training "
               f"{rounded} steps")
         config.run.total_steps = rounded
+
+
+def _check_scenario_files(checkpoint: dict[str, Any], config: TrainConfig, run: RunDir
+                          ) -> None:
+    """ConfigError when a scenario file the checkpoint's run trained on is gone or has
+    changed: a resumed run trains on what it started with."""
+    now = scenario_digest(config.scenario or "")
+    for path, digest in dict(checkpoint.get("scenario_files") or {}).items():
+        if now.get(path) != digest:
+            state = "changed" if path in now else "gone or unreadable"
+            raise ConfigError(f"{run.path}: its scenario file {path} has {state} since the "
+                              "run's checkpoint; a resumed run trains on the files it "
+                              "started with: restore the file, or start a new run")
 
 
 def _check_steps_left(run: RunDir, checkpoint: dict[str, Any], total: int,

@@ -28,8 +28,8 @@ import fcntl
 import io
 import math
 import os
-import shutil
 import sys
+import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -130,6 +130,8 @@ class RunDir:
         if run.path.is_dir() and not run.config_path.exists() and any(run.path.iterdir()):
             raise ConfigError(f"{run.path}: holds files and is not a run directory (no "
                               "config.toml); choose an empty or new --out")
+        if run.config_path.exists():
+            run.check_own_files()
         if run.metrics_path.exists():
             print(f"note: {run.path} holds a run that stopped before its first checkpoint; "
                   "starting afresh there", file=sys.stderr)
@@ -137,6 +139,24 @@ class RunDir:
         run.path.mkdir(parents=True, exist_ok=True)
         run.write_config(config_text)
         return run
+
+    def check_own_files(self) -> None:
+        """ConfigError unless the directory's ``config.toml`` and ``metrics.csv`` (if any)
+        are a smass-mj run's: a directory that only looks like a run is not written to."""
+        try:
+            config = tomllib.loads(self.config_path.read_text(encoding="utf-8"))
+            header = ""
+            if self.metrics_path.exists():
+                with self.metrics_path.open(encoding="utf-8") as f:
+                    header = f.readline().strip()
+        except (OSError, UnicodeDecodeError, ValueError):
+            config, header = {}, None
+        ours = {"algorithm", "scenario", "run", "algo"} <= set(config) and (
+            header is not None and (header == "" or header.split(",")[:2] == ["step", "update"]))
+        if not ours:
+            raise ConfigError(f"{self.path}: holds a config.toml (or metrics.csv) that is not a "
+                              "smass-mj run's and no checkpoint.pt; nothing written: choose an "
+                              "empty or new --out")
 
     def clear_partial(self) -> None:
         """Remove what a run that stopped before its first checkpoint left: metrics,
@@ -153,8 +173,11 @@ class RunDir:
                               "checkpoint.pt, delete those files to start afresh, or choose "
                               "another directory")
         self.metrics_path.unlink(missing_ok=True)
-        if self.tb_dir.is_dir():
-            shutil.rmtree(self.tb_dir)
+        if self.tb_dir.is_dir():  # TensorBoard's event files only; anything else stays
+            for events in self.tb_dir.glob("events.out.tfevents.*"):
+                events.unlink(missing_ok=True)
+            if not any(self.tb_dir.iterdir()):
+                self.tb_dir.rmdir()
         for tmp in self.path.glob(".*.tmp"):
             tmp.unlink(missing_ok=True)
 
