@@ -773,3 +773,10 @@ def test_a_policy_whose_actor_scale_is_not_its_action_space_is_refused(tmp_path:
     with pytest.raises(PolicyError, match="arch.action_low") as exc:
         load_policy(bad)
     one_line(exc)
+
+
+def test_a_run_too_short_to_learn_says_so(tmp_path: Path, capsys) -> None:
+    train(tmp_path, "ddpg", 256, ["learning_starts=1000", "batch_size=32"])
+    assert "makes no gradient step" in capsys.readouterr().err
+    train(tmp_path, "ddpg", 256, ["learning_starts=128", "batch_size=32"], name="learns")
+    assert "makes no gradient step" not in capsys.readouterr().err

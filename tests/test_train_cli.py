@@ -16,6 +16,13 @@ from smass_mj.cli import main
     ["train", "env1", "--set", "no_such_key=1"],
     ["train", "env1", "--set", "reward.colregs=lots"],
     ["train", "env1", "--set", "reward.safe_distance=50"],
+    ["train", "env1", "--seed", str(2**64)],
+    ["scenarios", "list", "extra"],
+    ["eval", "env3", "--ship-scale", "preset"],
+    ["reproduce", "compare", "--policy", "general"],
+    ["reproduce", "lambda", "--episodes", "3"],
+    ["reproduce", "compare", "--address", "auto"],
+    ["reproduce", "all", "--paper-scale", "--steps", "10"],
 ])
 def test_bad_input_is_one_line_and_exit_2(argv, capsys):
     assert main(argv) == 2

@@ -55,7 +55,7 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ship", metavar="PRESET", default=None,
                    help="sail every scenario with this ship in place of its [ship]: smass, "
                         "frigate, ideal, a *-nomoto or *-mmg preset (kvlcc2-mmg), or a .toml")
-    p.add_argument("--ship-scale", choices=("scenario", "preset"), default="scenario",
+    p.add_argument("--ship-scale", choices=("scenario", "preset"), default=None,
                    help="with --ship: at the scenario ship's length and speed (default; the "
                         "layout is the same in ship lengths) or at the preset's own size")
     p.add_argument("--ray", action="store_true",
@@ -109,6 +109,8 @@ def validate(args: argparse.Namespace) -> None:
         raise ValueError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.max_envs < 1:
         raise ValueError(f"--max-envs must be at least 1, got {args.max_envs}")
+    if getattr(args, "ship_scale", None) is not None and getattr(args, "ship", None) is None:
+        raise ValueError("--ship-scale goes with --ship")
     if (args.address is not None or args.ray_cpus is not None) and not args.ray:
         raise ValueError("--address and --ray-cpus go with --ray")
     if args.ray_cpus is not None and not 1 <= args.ray_cpus <= 1024:
@@ -133,7 +135,7 @@ def execute(scenarios: list[Scenario], counts: list[int], args: argparse.Namespa
     (the report names each), else 0."""
     validate(args)
     if getattr(args, "ship", None) is not None:
-        scenarios, note = with_ship(scenarios, args.ship, args.ship_scale)
+        scenarios, note = with_ship(scenarios, args.ship, args.ship_scale or "scenario")
         notes = (*notes, note)
     columns = (TextColumn("[bold]evaluating"), BarColumn(), MofNCompleteColumn(),
                TextColumn("episodes"), TimeElapsedColumn())

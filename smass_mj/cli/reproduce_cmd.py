@@ -10,6 +10,7 @@ from typing import Any
 from smass_mj.cli.eval_cmd import MAX_EPISODES
 from smass_mj.cli.outputs import check_dir
 from smass_mj.errors import ConfigError
+from smass_mj.reproduce.experiments import DEFAULT_STEPS
 
 CHOICES = ("compare", "lambda", "reward", "generalization", "encounters", "all")
 
@@ -28,7 +29,7 @@ def add_parser(sub: Any) -> None:
                    help="directory of the training runs (default runs/reproduce)")
     p.add_argument("--figures", type=Path, default=Path("docs/img/reproduction"),
                    help="directory of the CSVs and figures (default docs/img/reproduction)")
-    p.add_argument("--steps", type=int, default=150_000,
+    p.add_argument("--steps", type=int, default=None,
                    help="environment steps per training run (default 150000)")
     p.add_argument("--paper-scale", action="store_true",
                    help="train each run for the paper's episode count instead of --steps "
@@ -51,7 +52,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--policy",
                    help="generalization / encounters: a policy file, checkpoint or run "
                         "directory (default: the bundled general / colregs policy)")
-    p.add_argument("--episodes", type=int, default=20,
+    p.add_argument("--episodes", type=int, default=None,
                    help="generalization: evaluation episodes per scenario (default 20)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(run=run)
@@ -93,12 +94,22 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--episodes must be at most {MAX_EPISODES}, got {args.episodes}")
     check_dir(args.out, "--out")
     check_dir(args.figures, "--figures")
+    evaluates = args.experiment in ("generalization", "encounters", "all")
+    for name, value in (("--policy", args.policy), ("--episodes", args.episodes)):
+        if value is not None and not evaluates:
+            raise ConfigError(f"{name} applies to generalization, encounters and all, not "
+                              f"{args.experiment} (whose runs train their own policies)")
+    if args.address is not None and not args.ray:
+        raise ConfigError("--address goes with --ray")
+    if args.paper_scale and args.steps is not None:
+        raise ConfigError("--paper-scale trains for the paper's episode counts: drop --steps")
     only = tuple(k.strip() for k in args.only.split(",") if k.strip())
     if only and args.experiment not in ("compare", "lambda", "reward"):
         raise ConfigError("--only applies to compare, lambda and reward")
-    written = reproduce(args.experiment, out=args.out, figures=args.figures, steps=args.steps,
+    written = reproduce(args.experiment, out=args.out, figures=args.figures,
+                        steps=args.steps or DEFAULT_STEPS,
                         paper_scale=args.paper_scale, seeds=seeds, only=only,
-                        policy=args.policy, episodes=args.episodes, quiet=args.quiet,
+                        policy=args.policy, episodes=args.episodes or 20, quiet=args.quiet,
                         train=trainer(args))
     print(f"wrote {len(written)} files under {args.figures}")
     return 0

@@ -70,6 +70,9 @@ def _fmt(v: Any) -> str:
 def run(args: argparse.Namespace) -> int:
     console = Console()
     if args.action == "list":
+        if args.names:
+            raise ValueError(f"scenarios list takes no names, got {' '.join(args.names)} (show "
+                             "or check them: smass-mj scenarios show NAME)")
         table = Table(title="Built-in scenarios")
         table.add_column("name")
         table.add_column("description")

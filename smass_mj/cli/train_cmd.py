@@ -90,6 +90,8 @@ def run(args: argparse.Namespace) -> int:
     for name, value in (("--seed", args.seed), ("--eval-episodes", args.eval_episodes)):
         if value is not None and value < 0:
             raise ConfigError(f"{name} must not be negative, got {value}")
+    if args.seed is not None and args.seed >= 2**63:
+        raise ConfigError(f"--seed must be in 0..2**63-1, got {args.seed}")
     if args.eval_episodes > MAX_EVAL_EPISODES:
         raise ConfigError(f"--eval-episodes must be at most {MAX_EVAL_EPISODES}, got "
                           f"{args.eval_episodes}")

@@ -150,6 +150,12 @@ def run_training(
         config.algo.num_envs = num_envs
     check_config(config, "the configuration with --steps and --envs")
     _round_to_updates(config, "--steps" if steps is not None else "run.total_steps")
+    starts = getattr(config.algo, "learning_starts", None)
+    if starts is not None and starts >= config.run.total_steps and not \
+            config.run.total_episodes:
+        _note(f"algo.learning_starts = {starts} is not below run.total_steps = "
+              f"{config.run.total_steps}: {config.algorithm} acts at random throughout and "
+              "makes no gradient step (its policy is untrained)")
     if checkpoint is not None:
         _check_steps_left(run, checkpoint, config.run.total_steps, config.run.total_episodes)
 
