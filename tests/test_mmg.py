@@ -9,6 +9,7 @@ free-running model's Reynolds number, 3 % and 1.8 deg (docs/ship-models.md).
 """
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -41,11 +42,16 @@ def raw():
     (lambda d: d["rudder"].update(zeta={"value": 1.0}), "rudder.zeta: unknown coefficient"),
     (lambda d: d.pop("propeller"), "propeller: missing table"),
     (lambda d: d["hull"].update(R_0={"value": "x"}), "hull.R_0: expected a number"),
+    (lambda d: d["hull"].update(N_r={"value": 1e300}), "hull.N_r: must be in [-100, 100]"),
+    (lambda d: d["added_mass"].update(m_y={"value": -5.0}), "added_mass.m_y: must be in [0,"),
+    (lambda d: d["principal"].update(x_G={"value": 200.0}), "principal.x_G: must be within"),
+    (lambda d: d["steering"].update(rudder_limit_deg={"value": 120.0}),
+     "steering.rudder_limit_deg: must be in [0, 90]"),
 ])
 def test_bad_coefficients_are_one_line_errors(edit, message):
     d = raw()
     edit(d)
-    with pytest.raises(ScenarioError, match=message.replace(".", r"\.")):
+    with pytest.raises(ScenarioError, match=re.escape(message)):
         parse_mmg(d, "k.toml")
 
 

@@ -41,7 +41,7 @@ from smass_mj.errors import ScenarioError
 from smass_mj.paths import SCENARIOS_DIR
 from smass_mj.scenarios import Scenario
 from smass_mj.scenarios.environment import parse_environment
-from smass_mj.scenarios.limits import MAX_TIME_LIMIT
+from smass_mj.scenarios.limits import MAX_TIME_LIMIT, MAX_WAVE_HEIGHT, MAX_WIND_SPEED
 from smass_mj.scenarios.reader import Reader
 from smass_mj.sea.params import (
     ActuatorParams,
@@ -203,6 +203,12 @@ def parse_sweep(data: dict[str, Any], path: Path | str) -> Sweep:
         if name == "current" and levels[-1] >= 1.0:
             r.fail("levels", f"a current of U or more stops the ship: levels must be below 1, "
                              f"got {levels[-1]:g}")
+        bound = {"wind": (MAX_WIND_SPEED, "m/s, a scenario's wind.speed"),
+                 "waves": (MAX_WAVE_HEIGHT, "m, a scenario's waves.significant_height")
+                 }.get(name)
+        if bound is not None and levels[-1] > bound[0]:
+            r.fail("levels", f"must be at most {bound[0]:g} ({bound[1]} bound), got "
+                             f"{levels[-1]:g}")
         factors[name] = Factor(name, levels, _directions(r, directions)
                                if name in DIRECTED else ())
     current, wind, waves = top.sub("current"), top.sub("wind"), top.sub("waves")
