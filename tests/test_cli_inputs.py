@@ -124,3 +124,25 @@ def test_reproduce_with_an_unreadable_policy_exits_2(tmp_path: Path, capsys) -> 
     assert main(["reproduce", "encounters", "--policy", str(bad), "--out",
                  str(tmp_path / "out"), "--figures", str(tmp_path / "fig")]) == 2
     assert "not a readable policy file" in capsys.readouterr().err
+
+
+def test_outputs_through_links_that_lead_nowhere_are_refused_before_any_work(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    dangling = tmp_path / "j.json"
+    dangling.symlink_to(tmp_path / "missing" / "x.json")
+    loop = tmp_path / "loop.md"
+    loop.symlink_to(loop)
+    one_line_exit_2(["eval", "env10", "--episodes", "10", "--json", str(dangling)], capsys,
+                    "is a symbolic link to")
+    one_line_exit_2(["eval", "env10", "--markdown", str(loop)], capsys, "does not exist (or loops)")
+
+
+def test_a_video_through_a_link_writes_the_target_and_keeps_the_link(tmp_path: Path) -> None:
+    target = tmp_path / "real.gif"
+    target.write_bytes(b"old")
+    link = tmp_path / "link.gif"
+    link.symlink_to(target)
+    sink = FrameSink(link, "gif", 5.0)
+    sink.append(np.zeros((8, 8, 3), dtype=np.uint8))
+    sink.close()
+    assert link.is_symlink() and target.read_bytes()[:3] == b"GIF"

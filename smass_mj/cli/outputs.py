@@ -46,10 +46,22 @@ def _try_directory(directory: Path, path: Path, option: str) -> None:
     os.unlink(probe)
 
 
+def _check_link(path: Path, option: str) -> None:
+    """ValueError for a symbolic link that leads nowhere (a missing target or a loop)."""
+    if path.is_symlink() and not path.exists():
+        try:
+            target = os.readlink(path)
+        except OSError:
+            target = "?"
+        raise ValueError(f"{option} {path}: is a symbolic link to {target}, which does not "
+                         "exist (or loops); remove the link or give another path")
+
+
 def check_file(path: Path | None, option: str, suffixes: tuple[str, ...] = ()) -> None:
     """ValueError unless ``path`` (None: not asked for) can be written as a file."""
     if path is None:
         return
+    _check_link(path, option)
     if path.is_dir():
         raise ValueError(f"{option} {path}: is a directory")
     if suffixes and path.suffix.lower() not in suffixes:
@@ -69,6 +81,7 @@ def check_dir(path: Path | None, option: str) -> None:
     """ValueError unless ``path`` (None: not asked for) is or can become a directory."""
     if path is None:
         return
+    _check_link(path, option)
     if path.exists() and not path.is_dir():
         raise ValueError(f"{option} {path}: is a file, not a directory")
     if path.is_dir():

@@ -52,6 +52,8 @@ class FrameSink:
             raise ValueError(f"--fps {fps:g}: a GIF plays at most {MAX_GIF_FPS} frames per "
                              "second (browsers show shorter frame delays as 100 ms); use "
                              "an MP4 for more")
+        if path.is_symlink() and path.exists():
+            path = path.resolve()  # the link's target is written; the link stays
         self.path, self.kind, self.fps = path, kind, fps
         self.count = 0
         self._writer: Any = None
