@@ -94,6 +94,11 @@ def test_huge_files_are_refused_before_parsing(tmp_path: Path) -> None:
     ("x = [-5.0, 5.0]", "x = [-5.0, -4.9]", ("arena.x", "between 1 and 100")),
     ("time_limit = 60.0", "time_limit = 1e9", ("time_limit", "3600")),
     ("position = [3.0, 0.0]", "position = [3.0, 0.0]\nradius = 1e300", ("targets[0].radius",)),
+    ("position = [3.0, 0.0]", "position = [-2.8, 0.0]",
+     ("targets[0].position", "succeed at its first decision")),
+    ("position = [3.0, 0.0]\n", 'position = [3.0, 0.0]\n[[obstacles]]\ntype = "box"\n'
+     'center = [0.0, 3.0]\nhalf_size = [0.2, 0.2]\nyaw_deg = 1e300\n',
+     ("obstacles[0].yaw_deg", "one turn either way")),
 ])
 def test_sizes_beyond_the_limits_are_named(tmp_path: Path, old: str, new: str,
                                            words: tuple[str, ...]) -> None:

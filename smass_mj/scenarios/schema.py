@@ -143,6 +143,13 @@ class Scenario:
         for j, t in enumerate(self.targets):
             lim.check_coordinate(src, f"targets[{j}].position", t.x, t.y)
             lim.check_length(src, f"targets[{j}].radius", t.radius)
+        if self.targets:
+            first = self.targets[0]
+            apart = math.hypot(first.x - self.start_x, first.y - self.start_y)
+            if apart <= first.radius:
+                lim.fail(src, "targets[0].position", f"{apart:g} u from the start, within its "
+                         f"radius {first.radius:g} u: the episode would succeed at its first "
+                         "decision")
         lim.count(src, "obstacles", len(self.obstacles), lim.MAX_OBSTACLES, "obstacles")
         for i, o in enumerate(self.obstacles):
             lim.check_coordinate(src, f"obstacles[{i}].center", o.x, o.y)
@@ -150,6 +157,8 @@ class Scenario:
                 lim.check_length(src, f"obstacles[{i}].radius", o.radius)
             else:
                 lim.check_length(src, f"obstacles[{i}].half_size", o.hx, o.hy)
+                lim.within(src, f"obstacles[{i}].yaw_deg", math.degrees(o.yaw),
+                           -lim.MAX_HEADING_DEG, lim.MAX_HEADING_DEG, "deg", "one turn either way")
         lim.count(src, "target_ships", len(self.target_ships), lim.MAX_TARGET_SHIPS,
                   "target ships")
         for k, ts in enumerate(self.target_ships):
