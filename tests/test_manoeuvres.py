@@ -167,3 +167,16 @@ def test_cli_bad_input_is_one_line(args, field, capsys):
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and field in lines[0], err
+
+
+def test_a_ship_file_beyond_the_limits_is_named_by_itself(tmp_path) -> None:
+    from smass_mj.errors import ScenarioError
+    from smass_mj.manoeuvres.ships import load_ship
+    from smass_mj.paths import SCENARIOS_DIR
+
+    text = (SCENARIOS_DIR / "ships" / "nomoto" / "kvlcc2.toml").read_text()
+    lines = [("T = 1e-5" if line.startswith("T = ") else line) for line in text.splitlines()]
+    path = tmp_path / "fast.toml"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ScenarioError, match=f"{path}: ship.T: must be between"):
+        load_ship(str(path))

@@ -92,6 +92,7 @@ def load_nomoto_file(path: Path, name: str | None = None) -> ManoeuvringShip:
     """A Nomoto ship from a data file: ``[ship]`` (a scenario's ship table, world units)
     and ``[full_scale]`` (length_m, speed_ms, source)."""
     from smass_mj.scenarios import read_table
+    from smass_mj.scenarios.limits import check_ship
     from smass_mj.scenarios.reader import Reader
     from smass_mj.scenarios.schema import parse_ship
 
@@ -105,6 +106,7 @@ def load_nomoto_file(path: Path, name: str | None = None) -> ManoeuvringShip:
     if not r.has("full_scale"):
         r.fail("full_scale", "missing")
     ship = parse_ship(r.sub("ship"))
+    check_ship(ship, str(path))  # named by this file, not by a scenario it sails in
     length, speed, source = _full_scale(r.sub("full_scale"), "full_scale")
     return ManoeuvringShip(name or f"{path.stem}-nomoto", "nomoto", length, speed,
                            ship.rudder_limit, nomoto=ship, source=source or str(path))
