@@ -81,3 +81,19 @@ def test_ship_s1_is_the_reports_and_random_takes_n_layouts() -> None:
     assert leaderboard.SUITES["random"].sized(3) == (1, 3)
     assert leaderboard.SUITES["random"].sized(None) == (1, 20)
     assert leaderboard.SUITES["imazu"].sized(3) == (3, 1)
+
+
+def test_a_policy_that_does_not_fit_a_suite_is_refused_before_any_episode(
+        tmp_path: Path, monkeypatch, capsys) -> None:
+    from test_evaluation import _policy_file
+
+    from smass_mj.evaluation import leaderboard
+
+    ran = []
+    monkeypatch.setattr(leaderboard, "run", lambda *a, **k: ran.append(a) or pytest.fail())
+    bad = _policy_file(tmp_path / "obs24.safetensors", 24)
+    assert main(["leaderboard", "--policies", "scripted", str(bad), "--suites", "train",
+                 "--episodes", "1", "--out", str(tmp_path / "lb")]) == 2
+    err = capsys.readouterr().err
+    assert "on the train suite" in err and "observation size 24" in err and not ran
+    assert not (tmp_path / "lb").exists()

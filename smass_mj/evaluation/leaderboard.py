@@ -13,6 +13,7 @@ in a current of 0 and 0.3 U from four directions relative to the route).
 
 from __future__ import annotations
 
+import json
 import math
 import statistics
 import time
@@ -23,12 +24,14 @@ from typing import Any
 
 import numpy as np
 
+from smass_mj.engine import Engine
 from smass_mj.envs.pixels import PIXEL_OBSERVATIONS
-from smass_mj.episodes import Actor, EpisodeRecord
+from smass_mj.episodes import Actor, EpisodeRecord, actor_options, observation_space
 from smass_mj.errors import PolicyError
 from smass_mj.evaluation.runner import run
 from smass_mj.evaluation.suites import suite_scenarios
 from smass_mj.policies import BUNDLED, bundled_path, load
+from smass_mj.scenarios import Scenario
 
 BASELINE_POLICIES = ("scripted", "apf", "vo", "planner")
 POLICIES = BUNDLED + BASELINE_POLICIES
@@ -211,11 +214,13 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
                           f"{', '.join(SUITES)})")
     names, notes = available(policies)
     actors = {name: load(name)[0] for name in names}
+    planned = {suite: (SUITES[suite].sized(episodes)[0],
+                       *scenarios_of(suite, SUITES[suite].sized(episodes)[1]))
+               for suite in suites}
+    _check_fits(actors, {suite: scenarios for suite, (_, scenarios, _) in planned.items()})
     rows: list[dict[str, Any]] = []
     for suite in suites:
-        plan = SUITES[suite]
-        count, layouts = plan.sized(episodes)
-        scenarios, skipped = scenarios_of(suite, layouts)
+        count, scenarios, skipped = planned[suite]
         notes += [f"{suite}: {n}" for n in skipped]
         for name in names:
             if progress is not None:
@@ -229,6 +234,27 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
                          "wall_time_s": time.perf_counter() - start})
     return {"format": "smass-mj-leaderboard", "version": 1, "seed": seed,
             "suites": list(suites), "policies": names, "notes": notes, "rows": rows}
+
+
+def _check_fits(actors: dict[str, Actor], scenarios: dict[str, list[Scenario]]) -> None:
+    """PolicyError, before any episode, when a policy does not fit the observations or
+    actions of a suite's first scenario (one engine per suite and set of env options)."""
+    engines: dict[tuple[str, str], Engine] = {}
+    for suite, listed in scenarios.items():
+        if not listed:
+            continue
+        for name, actor in actors.items():
+            check = getattr(actor, "check_env", None)
+            if check is None:
+                continue
+            key = (suite, json.dumps(actor.env_kwargs, sort_keys=True, default=str))
+            if key not in engines:
+                engines[key] = Engine(listed[0], 1, options=actor_options(actor))
+            engine = engines[key]
+            try:
+                check(observation_space(actor, engine), engine.action_space)
+            except PolicyError as e:
+                raise PolicyError(f"{name} on the {suite} suite: {e}") from None
 
 
 # --- the markdown page ---------------------------------------------------------------------
