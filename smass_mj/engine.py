@@ -159,13 +159,13 @@ class Engine:
             actions = shield(self.observed_state, p, self.shield, actions)
         command(s, p, actions)
         physics(s, p, self.backend, self.sea)
-        if self.sea is not None:
-            self.sea.current_at_hulls(s)
         final_contacts(s, p, self.backend)
         if p.ships:
             swept_ship_contacts(s, self.safety.half, self.safety.radius)
         sense(s, p, self.backend)
         progress(s, p)
+        if self.sea is not None:  # where the hulls are, now the clocks have moved on
+            self.sea.current_at_hulls(s)
         safety(s, p, self.safety)
         encounters(s, p)
         rewards = reward(s, p)

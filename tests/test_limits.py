@@ -122,6 +122,8 @@ def test_counts_beyond_the_limits_are_named(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("table", "line", "words"), [
     ("generator", "cylinders = 1000000", ("generator.cylinders", "at most 100")),
+    ("generator", "target_distance = [0.1, 0.3]",
+     ("generator.target_distance", "within target_radius")),
     ("generator", "bays = 40", ("generator.bays", "at most 100")),
     ("generator", "targets = 1000", ("generator.targets", "at most 50")),
     ("generator", "max_tries = 1000000000", ("generator.max_tries", "1000")),

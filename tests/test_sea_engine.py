@@ -291,3 +291,32 @@ def test_a_current_both_ships_feel_moves_no_encounter(direction_deg: float) -> N
         np.testing.assert_array_equal(c1, c0)
         np.testing.assert_allclose(d1, d0, atol=1e-9)
         np.testing.assert_allclose(t1, t0, atol=1e-9)
+
+
+def test_measured_encounters_are_the_true_ones_in_a_cross_current() -> None:
+    """Perfect sensors with the sensing stage on (a rudder delay): the target's report
+    carries its speed through the water and the measured state adds the current back,
+    so the observed DCPA and TCPA are the true ones."""
+    env = replace(uniform(0.25, 90.0), actuators=ActuatorParams(rudder_delay=0.2))
+    e = Engine(replace(load("imazu02"), environment=env), 1,
+               options=replace(STILL, target_ship_obs=1), seed=0)
+    for _ in range(20):
+        e.step(np.array([HELM_AMIDSHIPS]))
+        true, seen = e.state.encounters, e.observed_state.encounters
+        assert seen is not true
+        np.testing.assert_allclose(seen.dcpa, true.dcpa, atol=1e-9)
+        np.testing.assert_allclose(seen.tcpa, true.tcpa, atol=1e-9)
+        np.testing.assert_array_equal(seen.raw, true.raw)
+
+
+def test_the_water_at_the_hulls_is_that_of_the_decision_end() -> None:
+    """A tidal current: after each decision the sampled water is the current where the
+    hull is at the episode's new time, not the decision's start."""
+    tide = Environment(current=CurrentParams(kind="uniform", speed=0.2, direction=0.0,
+                                             tidal_period=8.0, tidal_mean=0.0))
+    e = Engine(open_water(tide), 1, options=STILL, seed=0)
+    for _ in range(7):
+        e.step(np.array([HELM_AMIDSHIPS]))
+        t = float(e.state.episode.time[0])
+        expect, _ = e.sea.forcing.current_at(0, e.state.hulls.qpos[0, :, :2], t)
+        np.testing.assert_allclose(e.state.hulls.water[0], expect, atol=1e-15)

@@ -127,3 +127,39 @@ def test_resume_reads_the_runs_scenario_file_from_anywhere_and_refuses_a_changed
     assert main(["train", "--resume", str(tmp_path / "run"), "--steps", "768", "--quiet",
                  "--eval-episodes", "0"]) == 2
     assert "has changed since the run's checkpoint" in capsys.readouterr().err
+
+
+def test_a_run_of_an_older_version_with_a_relative_scenario_is_anchored_on_resume(
+        tmp_path, monkeypatch):
+    """config.toml with a relative scenario path and a checkpoint without file hashes
+    (as older versions wrote them): resumed from the run's own directory the path is
+    made absolute, and from then on the run resumes from anywhere."""
+    from smass_mj.paths import SCENARIOS_DIR
+    from smass_mj.training import checkpoint as ckpt
+
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    (work / "sc").mkdir(parents=True)
+    elsewhere.mkdir()
+    (work / "sc" / "old.toml").write_text((SCENARIOS_DIR / "env1.toml").read_text())
+    monkeypatch.chdir(work)
+    run = tmp_path / "run"
+    assert main(["train", "sc/old.toml", "--out", str(run), *QUICK]) == 0
+    config = run / "config.toml"
+    config.write_text(config.read_text().replace(str(work / "sc" / "old.toml"), "sc/old.toml"))
+    saved = ckpt.load_checkpoint(run / "checkpoint.pt")
+    del saved["scenario_files"]
+    ckpt.save_checkpoint(run / "checkpoint.pt", saved)
+    assert main(["train", "--resume", str(run), "--steps", "512", "--quiet",
+                 "--eval-episodes", "0"]) == 0
+    assert str(work / "sc" / "old.toml") in config.read_text()
+    monkeypatch.chdir(elsewhere)
+    assert main(["train", "--resume", str(run), "--steps", "768", "--quiet",
+                 "--eval-episodes", "0"]) == 0
+
+
+def test_a_directory_named_like_a_built_in_does_not_shadow_it(tmp_path, monkeypatch):
+    from smass_mj.scenarios import load
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "env1").mkdir()  # e.g. a run directory made with --out env1
+    assert load("env1").name == "env1"

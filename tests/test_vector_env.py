@@ -330,9 +330,20 @@ def test_disabled_autoreset_resets_only_the_masked_sub_envs():
     for _ in range(5):
         _, _, term, trunc, info = venv.step(np.full(3, 2))
     assert trunc.all()  # 1 s: every episode ends, none is reset
+    with pytest.raises(RuntimeError, match=r"sub-env\(s\) \[0, 1, 2\] ended"):
+        venv.step(np.full(3, 2))
     obs, info = venv.reset(options={"reset_mask": np.array([True, False, True])})
     assert info["time"].tolist() == [0.0, 1.0, 0.0]
     assert np.array_equal(obs[1], venv.engine.observe()[1])
+    with pytest.raises(RuntimeError, match=r"\[1\] ended"):
+        venv.step(np.full(3, 2))
+    stream = venv.engine.rngs[1]
+    venv.reset(seed=9, options={"reset_mask": np.array([False, True, False])})
+    assert venv.engine.rngs[1] is not stream  # the masked one reseeded, the others not
+    kept = [venv.engine.rngs[0], venv.engine.rngs[2]]
+    venv.reset(seed=9, options={"reset_mask": np.array([False, True, False])})
+    assert [venv.engine.rngs[0], venv.engine.rngs[2]] == kept
+    venv.step(np.full(3, 2))
     for bad in (np.array([True, False]), np.array([1, 0, 1])):
         with pytest.raises(ValueError, match="reset_mask must be"):
             venv.reset(options={"reset_mask": bad})

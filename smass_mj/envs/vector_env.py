@@ -11,7 +11,8 @@ them). Bootstrap truncated episodes from ``final_obs``; ``terminated`` ones have
 future. NEXT_STEP returns the ended episode's last observation and info, and the next
 step resets that sub-env (its action ignored; reward 0, neither flag, the reset's
 observation and info). DISABLED never resets on its own: ``reset(options={"reset_mask":
-mask})`` starts new episodes in the masked sub-envs. gymnasium's vector observation
+mask})`` starts new episodes in the masked sub-envs (a seed seeds only those), and a
+step while an ended sub-env waits for it is a RuntimeError. gymnasium's vector observation
 wrappers (``NormalizeObservation`` and the like) need NEXT_STEP or DISABLED.
 """
 
@@ -68,7 +69,7 @@ class ShipVectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._all = np.arange(num_envs)
-        self._ended = np.zeros(num_envs, dtype=bool)  # NEXT_STEP: reset at the next step
+        self._ended = np.zeros(num_envs, dtype=bool)  # episodes ended, not yet reset
 
     @property
     def model(self) -> Any:
@@ -89,17 +90,19 @@ class ShipVectorEnv(gym.vector.VectorEnv):
         resets only the masked sub-envs (the others' observations are their current ones).
         """
         mask = self._reset_mask(options)
+        chosen = np.ones(self.num_envs, dtype=bool) if mask is None else mask
         if isinstance(seed, int) and not isinstance(seed, bool):
             super().reset(seed=seed)  # np_random_seed, as gymnasium's vector envs keep it
         if isinstance(seed, list):
             if len(seed) != self.num_envs:
                 raise ValueError(f"expected {self.num_envs} seeds, got {len(seed)}")
             for i, s in enumerate(seed):
-                self.engine.seed_env(i, s, stream=0)
+                if chosen[i]:
+                    self.engine.seed_env(i, s, stream=0)
         elif seed is not None:
-            for i in range(self.num_envs):
+            for i in np.flatnonzero(chosen).tolist():
                 self.engine.seed_env(i, seed)
-        self._ended[:] = False
+        self._ended[chosen] = False
         if mask is not None:
             ids = np.flatnonzero(mask)
             state = self.engine.observe()
@@ -130,6 +133,11 @@ class ShipVectorEnv(gym.vector.VectorEnv):
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._ended.any():
+            ended = np.flatnonzero(self._ended).tolist()
+            raise RuntimeError(f"sub-env(s) {ended} ended (autoreset_mode DISABLED): reset "
+                               "them with reset(options={'reset_mask': mask}) before the "
+                               "next step")
         obs, reward, terminated, truncated = self.engine.step(real_actions(actions))
         if self.autoreset_mode != AutoresetMode.SAME_STEP:
             return self._step_later(obs, reward, terminated, truncated)
@@ -155,14 +163,13 @@ class ShipVectorEnv(gym.vector.VectorEnv):
         """:meth:`step` in NEXT_STEP and DISABLED modes: sub-envs whose episode ended at
         the last step (NEXT_STEP) start their next one now, instead of this step's
         result, which sailed on from an ended episode."""
-        ended = self._ended.copy()
+        ended = self._ended.copy()  # (DISABLED steps with none: step() refuses)
         self._raise_failure(self.engine.failed & ~ended)
         ids = np.flatnonzero(ended)
         if ids.size:
             state[ids] = self.engine.reset(ids)
             reward[ids], terminated[ids], truncated[ids] = 0.0, False, False
-        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
-            self._ended = terminated | truncated
+        self._ended = terminated | truncated  # NEXT_STEP resets them next; DISABLED waits
         obs = state if self.pixels is None else self.pixels.observe(state)
         return obs, reward, terminated, truncated, self.engine.infos()
 

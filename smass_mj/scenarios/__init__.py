@@ -58,8 +58,8 @@ def read_table(path: Path) -> dict[str, Any]:
 
 
 def _resolve(name_or_path: str | Path) -> Path:
-    p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists() or "/" in str(name_or_path):
+    p = Path(name_or_path)  # a directory of that name (a run's, say) is no scenario
+    if p.suffix == ".toml" or p.is_file() or "/" in str(name_or_path):
         return p
     builtin = SCENARIOS_DIR / f"{name_or_path}.toml"
     if builtin.exists():

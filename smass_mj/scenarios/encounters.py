@@ -160,6 +160,10 @@ class RandomEncounters(LayoutGenerator):
             raise ScenarioError(f"{where}: simultaneous: must be a probability in [0, 1], "
                                 f"got {self.simultaneous:g}")
         self.barrier.check(f"{where}.barrier")
+        if self.target_distance[0] <= self.target_radius:
+            raise ScenarioError(f"{where}: target_distance: its minimum "
+                                f"{self.target_distance[0]:g} u is within target_radius "
+                                f"{self.target_radius:g} u: the target is reached at the start")
         if self.tcpa[1] * self.ship.speed > self.target_distance[0]:
             raise ScenarioError(f"{where}: tcpa: own ship must meet every ship before its "
                                 f"target ({self.tcpa[1]:g} s x {self.ship.speed:g} u/s > "

@@ -187,6 +187,10 @@ class RandomLayout(LayoutGenerator):
             lim.check_length(src, g + key, *(getattr(self, key) or ()))
         for key in ("target_radius", "clearance", "wall_margin"):
             lim.check_length(src, g + key, getattr(self, key))
+        if self.target_distance[0] <= self.target_radius:
+            lim.fail(src, g + "target_distance", f"its minimum {self.target_distance[0]:g} u "
+                     f"is within target_radius {self.target_radius:g} u: a first target "
+                     "drawn there is reached at the start")
         if 2 * self.wall_margin >= min(self.arena_size):
             lim.fail(src, g + "wall_margin", f"{self.wall_margin:g} u leaves no room in an "
                      f"arena of {self.arena_size[0]:g} x {self.arena_size[1]:g} u (it must "

@@ -13,12 +13,13 @@ is then exactly the still-water one). It runs, per decision:
    substep's generalized force (:class:`~smass_mj.stages.sea_forcing.SeaForcing`,
    added to the steering gear's plan as :func:`~smass_mj.stages.sea_forcing.merge_plan`
    does);
-3. :meth:`SeaStages.current_at_hulls` (after the physics): the current where each hull
-   now is, for the encounters stage, which compares the ships' speeds through the water
+3. :meth:`SeaStages.current_at_hulls` (after the progress stage has moved the clocks
+   on): the current where each hull now is, for the encounters stage, which compares the ships' speeds through the water
    and predicts their closest approach over ground;
 4. :meth:`SeaStages.measure` (after termination): what the policy observes, from the true
    state: noisy, held and delayed ranges, the noisy own pose, and the target ships'
-   AIS-like reports (:class:`~smass_mj.stages.sea_sensing.Sensing`), with the target's
+   AIS-like reports (:class:`~smass_mj.stages.sea_sensing.Sensing`; each reports its
+   speed through the water, which the measured state adds the current to), with the target's
    distance and bearing and the target ships' encounters recomputed from them. Progress,
    collisions, rewards, termination and the infos read the true state; only the
    observation reads :attr:`SeaStages.measured`.
@@ -66,11 +67,12 @@ SENSING_TABLES = ("sensors", "actuators")
 @njit(cache=True)
 def _measured_hulls(qpos: np.ndarray, qvel: np.ndarray, position: np.ndarray,
                     heading: np.ndarray, yaw_rate: np.ndarray, true_qvel: np.ndarray,
-                    reports: np.ndarray) -> None:
+                    reports: np.ndarray, water: np.ndarray) -> None:
     """The measured hulls (N, H, 3): the own ship's measured pose and yaw rate with its
     true velocity over ground (the sensors measure none), and each target ship's report
-    (x, y, heading, speed) as a pose and a velocity along the reported heading (its
-    true yaw rate; the observation reads none)."""
+    (x, y, heading, speed through the water) as a pose and a velocity over ground: the
+    reported speed along the reported heading plus the current ``water`` (N, H, 2) where
+    the ship is (its true yaw rate; the observation reads none)."""
     for i in range(qpos.shape[0]):
         qpos[i, 0, 0], qpos[i, 0, 1], qpos[i, 0, 2] = position[i, 0], position[i, 1], \
             heading[i]
@@ -81,6 +83,10 @@ def _measured_hulls(qpos: np.ndarray, qvel: np.ndarray, position: np.ndarray,
             qpos[i, k + 1, 0], qpos[i, k + 1, 1], qpos[i, k + 1, 2] = r[0], r[1], r[2]
             qvel[i, k + 1, 0] = r[3] * math.cos(r[2])
             qvel[i, k + 1, 1] = r[3] * math.sin(r[2])
+            wx, wy = water[i, k + 1, 0], water[i, k + 1, 1]
+            if wx != 0.0 or wy != 0.0:  # (still water keeps its exact zeros' signs)
+                qvel[i, k + 1, 0] += wx
+                qvel[i, k + 1, 1] += wy
             qvel[i, k + 1, 2] = true_qvel[i, k + 1, 2]
 
 
@@ -251,8 +257,9 @@ class SeaStages:
 
     def current_at_hulls(self, state: State) -> None:
         """The current where every hull is now into ``state.hulls.water`` (what the
-        encounters stage reads for the ships' speeds through the water); call after the
-        physics and, at a reset, before its encounters."""
+        encounters stage reads for the ships' speeds through the water); call once the
+        decision's physics and clocks have advanced and, at a reset, before its
+        encounters."""
         if self.forcing is not None:
             self.forcing.current_now(state.hulls.qpos, state.episode.time, state.hulls.water)
 
@@ -280,10 +287,12 @@ class SeaStages:
         true_q, true_v = state.hulls.qpos, state.hulls.qvel
         reports = self._no_reports
         if params.ships:
-            np.hypot(true_v[:, 1:, 0], true_v[:, 1:, 1], out=self._speed)
+            water = state.hulls.water[:, 1:]  # the reports carry speed through the water
+            np.hypot(true_v[:, 1:, 0] - water[..., 0], true_v[:, 1:, 1] - water[..., 1],
+                     out=self._speed)
             reports = sn.observe_targets(true_q[:, 1:, :2], true_q[:, 1:, 2], self._speed)
         _measured_hulls(m.hulls.qpos, m.hulls.qvel, position, heading, yaw_rate, true_v,
-                        reports)
+                        reports, state.hulls.water)
         m.goals.records[:] = state.goals.records
         begin_targets(m, state.buffers.rows)
         if params.ships and params.options.target_ship_obs:

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from dm_control.rl import control
 
-from smass_mj.engine import Engine
+from smass_mj.engine import Engine, not_copyable
 from smass_mj.errors import SmassError
 from smass_mj.info import FIELDS
 from smass_mj.options import EngineOptions
@@ -58,6 +58,9 @@ class Physics(control.Physics):
         return cls(Engine(scenario, 1, options=options, seed=seed))
 
     # --- what control.Environment calls ------------------------------------------------
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        raise not_copyable("an smass-mj dm_control Physics")
 
     def set_control(self, control: Any) -> None:
         """Hold the action for the next :meth:`step`: a ``Discrete(5)`` index (rudder

@@ -29,6 +29,7 @@ from smass_mj.sweep.results import Trial, write_results
 from smass_mj.sweep.schedule import scheduler_and_searcher, search_space
 from smass_mj.sweep.spec import SweepSpec, load_sweep
 from smass_mj.sweep.tuner import TuneSettings, error_line, fit, restore
+from smass_mj.training.config import anchored_scenarios
 
 Log = Callable[[str], None]
 
@@ -140,7 +141,8 @@ def resume_sweep(out: Path, *, address: str | None = None, quiet: bool = False,
 
 def param_space(sweep: SweepSpec, out: Path) -> dict[str, Any]:
     """The Tune ``param_space``: the trials' shared arguments and the searched values."""
-    fixed = {"out": str(out / "trials"), "scenario": sweep.scenario, "config": str(sweep.config),
+    scenario = anchored_scenarios(sweep.scenario) if sweep.scenario else sweep.scenario
+    fixed = {"out": str(out / "trials"), "scenario": scenario, "config": str(sweep.config),
              "seed": sweep.seed, "overrides": list(sweep.overrides)}
     return {"fixed": fixed, "params": search_space(sweep),
             "report_steps": sweep.report_steps}

@@ -137,8 +137,8 @@ class TrainConfig:
 
 def _user_files(spec: str) -> list[str]:
     """The parts of a '+'-separated scenario spec that are files (not built-in names)."""
-    return [part for part in spec.split("+")
-            if Path(part).suffix == ".toml" or "/" in part or Path(part).exists()]
+    return [part for part in (p.strip() for p in spec.split("+"))
+            if Path(part).suffix == ".toml" or "/" in part or Path(part).is_file()]
 
 
 def anchored_scenarios(spec: str) -> str:
@@ -146,7 +146,7 @@ def anchored_scenarios(spec: str) -> str:
     are), so that a resumed run reads the same files from any directory."""
     files = set(_user_files(spec))
     return "+".join(str(Path(part).resolve()) if part in files else part
-                    for part in spec.split("+"))
+                    for part in (p.strip() for p in spec.split("+")))
 
 
 def scenario_digest(spec: str) -> dict[str, str]:

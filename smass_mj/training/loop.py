@@ -122,6 +122,8 @@ def run_training(
             raise ConfigError(
                 f"{run.path}: run uses scenario {config.scenario!r}, not {scenario_spec!r}"
             )
+        if config.scenario:  # a run of an older version may hold a relative path
+            config.scenario = anchored_scenarios(config.scenario)
         if run.checkpoint_path.exists():
             checkpoint = load_checkpoint(run.checkpoint_path)
             _check_scenario_files(checkpoint, config, run)
@@ -161,6 +163,7 @@ def run_training(
 
     seed_everything(config.seed)
     env_resets = int(checkpoint["loop"]["env_resets"]) if checkpoint else 0
+    scenario_files = scenario_digest(config.scenario or "")  # what the envs now load
     envs = _make_envs(make_env, config, _env_seed(config.seed, env_resets))
     try:
         if checkpoint is not None:  # before config.toml records the overrides
@@ -182,7 +185,8 @@ def run_training(
                           "first one): starting it from scratch with its config.toml")
                     run.write_config(config.to_toml())
                 # a resumed run's config.toml is rewritten once its checkpoint has loaded
-                return _train(config, run, envs, checkpoint, env_resets, quiet, on_update)
+                return _train(config, run, envs, checkpoint, env_resets, quiet, on_update,
+                              scenario_files)
             except ConfigError:
                 if fresh and path.is_dir() and not any(path.iterdir()):
                     path.rmdir()  # made only to be locked: a refused run leaves none
@@ -269,6 +273,7 @@ def _train(
     env_resets: int,
     quiet: bool,
     on_update: UpdateHook | None,
+    scenario_files: dict[str, str],
 ) -> Path:
     stats = RolloutStats(config.run.best_window)
     trainer = config.module.Trainer(config.algo, envs, stats)
@@ -290,7 +295,7 @@ def _train(
             "obs_image": list(layout.image or ()),
             "action_space": action_space,
             "env_kwargs": config.env_kwargs,
-            "scenario_files": scenario_digest(config.scenario or ""),
+            "scenario_files": scenario_files,  # hashed as the envs loaded them
             "config": config.to_toml(),
             "trainer": trainer.state_dict(),
             "policy": trainer.policy_state(),
