@@ -46,6 +46,15 @@ def test_range_noise_is_proportional_to_range() -> None:
     assert abs(err.mean()) < 1e-3
 
 
+def test_a_beam_without_an_echo_stays_a_miss_under_range_noise() -> None:
+    """No phantom echo just inside the range: noise acts on echoes only."""
+    true = np.full((100, BEAMS), RANGE)
+    true[:, :6] = 2.0
+    got = ranges_many(true, 5, ticks=40, rel=0.02, floor=0.005)
+    assert np.all(got[:, 6:] == RANGE)
+    assert got[:, :6].std() == pytest.approx(0.045, rel=0.05)
+
+
 def test_dropouts_and_false_returns_happen_at_their_rates() -> None:
     true = np.full((100, BEAMS), 3.0)
     got = ranges_many(true, 2, ticks=50, p_drop=0.05)

@@ -32,14 +32,16 @@ def noisy_ranges(ranges: np.ndarray, max_range: float, noise: np.ndarray, normal
     """Measured ranges (E, B) from true ``ranges`` (E, B) (u).
 
     ``noise`` (E, 4): each environment's (rel, floor, p_drop, p_false) with
-    p_drop + p_false <= 1. ``normal`` (E, >= B) and ``uniform`` (E, >= B): column b the
+    p_drop + p_false <= 1. A beam that hits nothing (``max_range``) gets no range noise:
+    it stays a miss unless a false return is drawn. ``normal`` (E, >= B) and ``uniform`` (E, >= B): column b the
     noise and the dropout / false-return draw of beam b.
     """
     for e in range(ranges.shape[0]):
         rel, floor, p_drop, p_false = noise[e, 0], noise[e, 1], noise[e, 2], noise[e, 3]
         for b in range(ranges.shape[1]):
             r = ranges[e, b]
-            r = min(max(r + normal[e, b] * (rel * r + floor), 0.0), max_range)
+            if r < max_range:  # an echo's range is noisy; no echo stays no echo
+                r = min(max(r + normal[e, b] * (rel * r + floor), 0.0), max_range)
             u = uniform[e, b]
             if u < p_drop:
                 r = max_range
