@@ -227,6 +227,12 @@ def blendermann_vessels() -> dict[str, dict[str, float]]:
     return out
 
 
+_GAUSS_MARKOV_KEYS = ("gust_std", "gust_direction_std_deg", "gust_time_constant")
+_NORSOK_KEYS = ("gust_components", "reference_height")
+_NOT_READ_BY = {"none": _GAUSS_MARKOV_KEYS + _NORSOK_KEYS, "gauss-markov": _NORSOK_KEYS,
+                "norsok": _GAUSS_MARKOV_KEYS}  # gust keys each model leaves unread
+
+
 def _wind(t: _Table) -> WindParams:
     r = t.r
     r.check_keys({"speed", "direction_deg", "coefficients", "c_x", "c_y", "c_n", "vessel",
@@ -239,6 +245,10 @@ def _wind(t: _Table) -> WindParams:
     for key in unused:  # read by the other coefficient set only: a silent no-op otherwise
         if r.has(key):
             r.fail(key, f"not used with coefficients = {coefficients!r}")
+    gusts = r.string("gusts", d.gusts, GUST_MODELS)
+    for key in _NOT_READ_BY[gusts]:  # another gust model's: a silent no-op otherwise
+        if r.has(key):
+            r.fail(key, f"not used with gusts = {gusts!r}")
     vessels = blendermann_vessels()
     vessel = r.string("vessel", d.vessel, tuple(vessels))
     row = vessels[vessel]
@@ -252,7 +262,7 @@ def _wind(t: _Table) -> WindParams:
         vessel=vessel, cd_t=row["cd_t"], cd_l_bow=row["cd_l_bow"],
         cd_l_stern=row["cd_l_stern"], cross_delta=row["delta"],
         still_air=t.boolean("still_air", d.still_air),
-        gusts=r.string("gusts", d.gusts, GUST_MODELS),
+        gusts=gusts,
         gust_std=t.number("gust_std", d.gust_std, nonnegative=True,
                           at_most=lim.MAX_WIND_SPEED),
         gust_direction_std=t.number("gust_direction_std_deg", 0.0, "gust_direction_std",
