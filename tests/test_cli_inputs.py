@@ -146,3 +146,19 @@ def test_a_video_through_a_link_writes_the_target_and_keeps_the_link(tmp_path: P
     sink.append(np.zeros((8, 8, 3), dtype=np.uint8))
     sink.close()
     assert link.is_symlink() and target.read_bytes()[:3] == b"GIF"
+
+
+def test_a_render_whose_simulation_fails_exits_1_with_the_reason(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from smass_mj.cli import main
+
+    path = tmp_path / "gale.toml"
+    path.write_text('name = "gale"\ntime_limit = 60.0\n[arena]\nx = [-30.0, 30.0]\n'
+                    'y = [-30.0, 30.0]\n[start]\nposition = [0.0, 0.0]\n[[targets]]\n'
+                    'position = [25.0, 0.0]\n[environment.wind]\nspeed = 100.0\n'
+                    'direction_deg = 90.0\n[environment.hull]\ndisplacement = 0.001\n')
+    assert main(["render", str(path), "--plot", str(tmp_path / "p.png"),
+                 "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "error: gale: a hull moved over the ground" in err
+    assert (tmp_path / "p.png").stat().st_size > 0  # the episode up to the failure

@@ -8,6 +8,7 @@ trajectory + rudder figure. See docs/rendering.md.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -120,6 +121,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"wrote {save_episode_plot(rec, args.plot)}")
         except OSError as e:
             raise SmassError(f"--plot {args.plot}: cannot write ({e.strerror})") from None
+    if rec.error:  # the files show the episode up to the failure; the exit says it failed
+        print(f"error: {rec.scenario}: {rec.error}", file=sys.stderr)
+        return 1
     return 0
 
 
