@@ -254,3 +254,12 @@ def test_no_s1_path_through_a_narrow_gap_gives_no_reference(tmp_path) -> None:
     rec = run([sc], Constant(2), start_jitter=(0.0, 0.0)).records[0]
     assert rec.success  # straight through the gap
     assert math.isnan(rec.shortest_path) and math.isnan(rec.path_length_ratio)
+
+
+def test_the_default_policy_follows_what_a_scenario_holds():
+    from smass_mj.policies import default_name
+
+    assert default_name("my-crossing", with_ships=True) == "colregs"
+    assert default_name("env1", with_ships=True) == "colregs"
+    assert default_name("my-layout") == "general" and default_name("env2") == "env2"
+    assert default_name("imazu07") == "colregs"

@@ -82,7 +82,7 @@ def validate(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     validate(args)
-    from smass_mj.scenarios import load
+    from smass_mj.scenarios import Scenario, load
 
     source = load(args.scenario)  # a bad scenario fails here, before any GL probing
     from smass_mj.render import gl
@@ -95,7 +95,10 @@ def run(args: argparse.Namespace) -> int:
     from smass_mj.media.video import run_episode
     from smass_mj.policies import load as load_policy
 
-    policy, label = load_policy(args.policy, Path(args.scenario).stem, scripted_fallback=True)
+    ships = bool(source.target_ships if isinstance(source, Scenario)
+                 else source.target_ship_slots)  # target ships: the colregs policy
+    policy, label = load_policy(args.policy, Path(args.scenario).stem, scripted_fallback=True,
+                                with_ships=ships)
     if args.shield:
         from smass_mj.evaluation.shielded import Shielded
 

@@ -143,7 +143,7 @@ def plan(scenarios: Sequence[Scenario], policy: str | Path | Actor | None,
     groups: dict[tuple[Any, ...], list[tuple[Scenario, int]]] = {}
     for sc, count in zip(scenarios, counts, strict=True):
         if policy is None or isinstance(policy, str | Path):
-            actor, label = load(policy, sc.name)
+            actor, label = load(policy, sc.name, with_ships=bool(sc.target_ships))
         else:
             actor, label = policy, type(policy).__name__
         if shield and label not in actors:

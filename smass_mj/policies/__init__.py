@@ -30,11 +30,13 @@ BUNDLED = ("env1", "env2", "general", "colregs", "robust", "colregs-safe")
 __all__ = ["BUNDLED", "Actor", "bundled_path", "default_name", "load"]
 
 
-def default_name(scenario: str) -> str:
-    """The bundled policy used for a scenario when none is given."""
-    if scenario in ("env1", "env2"):
+def default_name(scenario: str, with_ships: bool = False) -> str:
+    """The bundled policy used for a scenario when none is given: ``colregs`` where there
+    are target ships (``with_ships``, or a name that says so), else ``general`` (``env1``
+    and ``env2`` for those)."""
+    if scenario in ("env1", "env2") and not with_ships:
         return scenario
-    if scenario.startswith("imazu") or "colregs" in scenario:
+    if with_ships or scenario.startswith("imazu") or "colregs" in scenario:
         return "colregs"
     return "general"
 
@@ -44,7 +46,7 @@ def bundled_path(name: str) -> Path:
 
 
 def load(spec: str | Path | None, scenario: str = "", *,
-         scripted_fallback: bool = False) -> tuple[Actor, str]:
+         scripted_fallback: bool = False, with_ships: bool = False) -> tuple[Actor, str]:
     """The actor for ``--policy`` ``spec`` on ``scenario`` and its label (the spec, or the
     bundled policy's name). With ``scripted_fallback``, a missing bundled policy gives the
     scripted controller, with a notice on stderr.
@@ -55,7 +57,7 @@ def load(spec: str | Path | None, scenario: str = "", *,
     from smass_mj.training.policy import load_policy
 
     if spec is None:
-        name = default_name(Path(scenario).stem if scenario else "")
+        name = default_name(Path(scenario).stem if scenario else "", with_ships)
         if not bundled_path(name).is_file():
             error = PolicyError(f"no bundled policy {name!r} for scenario {scenario!r} in "
                                 f"this install; train one (docs/training.md) or pass --policy")

@@ -37,7 +37,7 @@ def _task(jobs: list[tuple[Scenario, int]], policy: str | Actor, label: str, see
     if isinstance(policy, str):
         from smass_mj.policies import load
 
-        actor = load(policy, jobs[0][0].name)[0]
+        actor = load(policy, jobs[0][0].name, with_ships=bool(jobs[0][0].target_ships))[0]
         if shield:
             actor = Shielded(actor)
     else:
