@@ -197,7 +197,8 @@ def _current(t: _Table) -> CurrentParams:
         return CurrentParams(speed=speed, center=r.point("center", (0.0, 0.0)),
                              radius=t.number("radius", 1.0, positive=True),
                              clockwise=rotation == "cw", **common)
-    direction = t.number("direction_deg", 0.0, "direction", degrees=True)
+    direction = t.number("direction_deg", 0.0, "direction", degrees=True,
+                     at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG)
     if kind == "uniform":
         return CurrentParams(speed=speed, direction=direction, **common)
     return CurrentParams(speed=speed, direction=direction,
@@ -254,7 +255,8 @@ def _wind(t: _Table) -> WindParams:
     row = vessels[vessel]
     return WindParams(
         speed=t.number("speed", 0.0, nonnegative=True, at_most=lim.MAX_WIND_SPEED),
-        direction=t.number("direction_deg", 0.0, "direction", degrees=True),
+        direction=t.number("direction_deg", 0.0, "direction", degrees=True,
+                     at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG),
         coefficients=coefficients,
         c_x=t.number("c_x", d.c_x, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
         c_y=t.number("c_y", d.c_y, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
@@ -293,7 +295,8 @@ def _waves(t: _Table) -> WaveParams:
         peak_period=t.number("peak_period", d.peak_period, positive=True,
                              at_least=lim.WAVE_PERIOD[0], at_most=lim.WAVE_PERIOD[1]),
         gamma=t.number("gamma", d.gamma, at_least=1.0, at_most=7.0),
-        direction=t.number("direction_deg", 0.0, "direction", degrees=True),
+        direction=t.number("direction_deg", 0.0, "direction", degrees=True,
+                     at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG),
         spreading=t.number("spreading", 0.0, nonnegative=True),
         components=r.integer("components", d.components, minimum=1,
                              maximum=lim.MAX_COMPONENTS), band=band,
