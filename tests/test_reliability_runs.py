@@ -132,7 +132,7 @@ class Corrupting:
 def test_the_report_names_the_episode_that_failed(tmp_path: Path, capsys, monkeypatch) -> None:
     from smass_mj.evaluation import runner
 
-    monkeypatch.setattr(runner, "load", lambda spec, scenario: (Corrupting(1), "corrupting"))
+    monkeypatch.setattr(runner, "load", lambda spec, scenario, **_: (Corrupting(1), "corrupting"))
     out = tmp_path / "report.json"
     assert main(["eval", "env1", "--episodes", "3", "--json", str(out)]) == 1
     captured = capsys.readouterr()
