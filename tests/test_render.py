@@ -258,3 +258,22 @@ def test_a_render_in_a_process_forked_after_egl_is_refused_not_hung(tmp_path: Pa
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                          timeout=180, env={**os.environ, "MUJOCO_GL": "egl"})
     assert "GLBackendError" in out.stdout and "'spawn'" in out.stdout, out.stdout + out.stderr
+
+
+def test_a_clearance_panel_far_from_everything_shows_its_traces(tmp_path: Path) -> None:
+    """Open water: the nearest return stays far above 4 S1, where the panel's usual top
+    would leave it out of view."""
+    from matplotlib.figure import Figure
+
+    from smass_mj.media.plots import draw_clearance
+
+    path = tmp_path / "open.toml"
+    path.write_text('name = "open"\ntime_limit = 10.0\n[arena]\nx = [-30.0, 30.0]\n'
+                    'y = [-30.0, 30.0]\n[start]\nposition = [0.0, 0.0]\n[[targets]]\n'
+                    'position = [25.0, 0.0]\n')
+    rec = run_episode(str(path), ScriptedPolicy(), max_steps=10, progress=False)
+    ax = Figure().add_subplot()
+    draw_clearance(ax, rec)
+    clear = np.array(rec.trajectory.clearance)
+    assert clear.min() > 4 * rec.safe_distance
+    assert ax.get_ylim()[1] >= clear.max()

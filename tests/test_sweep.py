@@ -264,3 +264,21 @@ def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_exits_143() -> None:
     assert exit_code(SweepResult(Path("."), [], None, True)) == 130
     assert exit_code(SweepResult(Path("."), [], None, False, 1)) == 1
     assert exit_code(SweepResult(Path("."), [], None, False)) == 0
+
+
+def test_a_sweeps_scenario_files_reach_the_trials_by_absolute_path(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Tune runs a trial in a directory of its own: a relative scenario file (fixed or
+    searched) would be looked up there."""
+    pytest.importorskip("ray")
+    from smass_mj.paths import SCENARIOS_DIR
+    from smass_mj.sweep.runner import param_space
+
+    (tmp_path / "a.toml").write_text((SCENARIOS_DIR / "env1.toml").read_text())
+    (tmp_path / "b.toml").write_text((SCENARIOS_DIR / "env2.toml").read_text())
+    monkeypatch.chdir(tmp_path)
+    fixed = load_sweep(write(tmp_path, HEAD.replace('scenario = "env1"', 'scenario = "a.toml"')))
+    assert param_space(fixed, tmp_path)["fixed"]["scenario"] == str(tmp_path / "a.toml")
+    searched = load_sweep(write(tmp_path, HEAD + '[grid]\nscenario = ["a.toml", "env2"]\n'))
+    domain = param_space(searched, tmp_path)["params"]["scenario"]
+    assert domain["grid_search"] == [str(tmp_path / "a.toml"), "env2"]

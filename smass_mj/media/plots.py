@@ -214,6 +214,9 @@ def draw_clearance(ax: Axes, rec: EpisodeRecord) -> None:
         ax.axvline(t[j], color=SHIELD_COLOR, lw=0.5, alpha=0.4)
     s1 = tr.safe_distance
     top = min(max(float(clear.max()) * 1.05, 2.0 * s1), 4.0 * s1)  # S1 in view, up to 4 S1
+    shown = np.concatenate([clear, dist[np.isfinite(dist)]]) if dist.size else clear
+    if shown.size and float(shown.min()) >= top:  # everything farther: show the traces
+        top = float(shown.max()) * 1.05
     ax.set_ylim(0.0, top)
     ax.set_xlim(0.0, max(t[-1], tr.dt))
     ax.set_xlabel("time (s)")

@@ -20,10 +20,17 @@ def search_space(sweep: SweepSpec) -> dict[str, Any]:
     """The searched keys as Tune domains (``grid_search`` for [grid])."""
     from ray import tune
 
-    space: dict[str, Any] = {k: tune.grid_search(v) for k, v in sweep.grid.items()}
+    from smass_mj.training.config import anchored_scenarios
+
+    def values_of(key: str, values: Any) -> Any:  # scenario files by absolute path
+        return [anchored_scenarios(v) for v in values] if key == "scenario" else values
+
+    space: dict[str, Any] = {k: tune.grid_search(values_of(k, v))
+                             for k, v in sweep.grid.items()}
     for key, domain in sweep.random.items():
         kind, values = next(iter(domain.items()))
-        space[key] = tune.choice(values) if kind == "choice" else getattr(tune, kind)(*values)
+        space[key] = tune.choice(values_of(key, values)) if kind == "choice" \
+            else getattr(tune, kind)(*values)
     return space
 
 
