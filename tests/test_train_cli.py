@@ -163,3 +163,17 @@ def test_a_directory_named_like_a_built_in_does_not_shadow_it(tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     (tmp_path / "env1").mkdir()  # e.g. a run directory made with --out env1
     assert load("env1").name == "env1"
+
+
+def test_resume_with_a_metrics_file_that_is_not_text_names_it_and_keeps_it(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["train", "env1", "--out", str(run), *QUICK]) == 0
+    metrics = run / "metrics.csv"
+    data = metrics.read_bytes() + b"\xff\xfe broken\n"
+    metrics.write_bytes(data)
+    capsys.readouterr()
+    assert main(["train", "--resume", str(run), "--steps", "512", "--quiet",
+                 "--eval-episodes", "0"]) == 2
+    err = capsys.readouterr().err
+    assert f"{metrics}: cannot be read (byte" in err and err.count("\n") == 1
+    assert metrics.read_bytes() == data

@@ -207,8 +207,13 @@ class RunDir:
         """All rows of ``metrics.csv`` as dicts of strings ([] if there is none yet)."""
         if not self.metrics_path.exists():
             return []
-        with open(self.metrics_path, newline="", encoding="utf-8") as f:
-            return list(csv.DictReader(f))
+        try:
+            with open(self.metrics_path, newline="", encoding="utf-8") as f:
+                return list(csv.DictReader(f))
+        except (UnicodeDecodeError, csv.Error) as e:
+            where = f"byte {e.start}: not UTF-8" if isinstance(e, UnicodeDecodeError) else str(e)
+            raise ConfigError(f"{self.metrics_path}: cannot be read ({where}); nothing "
+                              "changed: repair or remove the file to go on") from None
 
     def truncate_metrics(self, last_step: int) -> None:
         """Drop rows logged after ``last_step`` (written after the last checkpoint)."""
