@@ -28,7 +28,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--algo", choices=("ppo-gae", "ppo", "a2c", "ddpg"), default=None,
                    help="algorithm (default: ppo-gae, or the one in --config)")
     p.add_argument("--steps", type=int, help="total environment steps")
-    p.add_argument("--seed", type=int, default=None, help="random seed of a new run (default: the --config file's, else 0)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="random seed of a new run (default: the --config file's, else 0)")
     p.add_argument("--out", type=Path, help="run directory (default runs/<scenario>-<algo>-...)")
     p.add_argument("--config", type=Path, help="a train/*.toml file")
     p.add_argument("--envs", type=int, help="parallel sub-environments")

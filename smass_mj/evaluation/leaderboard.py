@@ -214,9 +214,10 @@ def build(policies: Sequence[str] = POLICIES, suites: Sequence[str] = tuple(SUIT
                           f"{', '.join(SUITES)})")
     names, notes = available(policies)
     actors = {name: load(name)[0] for name in names}
-    planned = {suite: (SUITES[suite].sized(episodes)[0],
-                       *scenarios_of(suite, SUITES[suite].sized(episodes)[1]))
-               for suite in suites}
+    planned = {}  # suite -> (episodes per scenario, scenarios, notes on those skipped)
+    for suite in suites:
+        count, layouts = SUITES[suite].sized(episodes)
+        planned[suite] = (count, *scenarios_of(suite, layouts))
     _check_fits(actors, {suite: scenarios for suite, (_, scenarios, _) in planned.items()})
     rows: list[dict[str, Any]] = []
     for suite in suites:

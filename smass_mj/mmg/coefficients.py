@@ -5,8 +5,8 @@ A file ``scenarios/ships/mmg/NAME.toml`` holds tables ``principal``, ``added_mas
 inline table ``{ value = ..., unit = "...", source = "..." }`` naming where it comes from
 (the paper's table). Every coefficient of :data:`SCHEMA` is required and finite; lengths,
 areas, densities and the steering limits are positive, added masses not negative, and
-each lies in a physical range (:data:`BOUNDS`; |x| <= 100 for the non-dimensional rest). Errors are one line naming the
-file and field (:class:`smass_mj.errors.ScenarioError`).
+each lies in a physical range (:data:`BOUNDS`; |x| <= 100 for the non-dimensional rest).
+Errors are one line naming the file and field (:class:`smass_mj.errors.ScenarioError`).
 """
 
 from __future__ import annotations
@@ -112,8 +112,10 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "L": (1.0, 1000.0), "B": (0.1, 500.0), "d": (0.05, 100.0), "displacement": (0.01, 1e7),
     "x_G": (-500.0, 500.0), "D_P": (0.01, 50.0), "H_R": (0.01, 100.0), "A_R": (1e-4, 1e4),
     "rho": (500.0, 2000.0), "k_zz": (0.05, 1.0), "m_x": (0.0, 10.0), "m_y": (0.0, 10.0),
-    "J_z": (0.0, 10.0), "rudder_rate_deg_s": (0.01, 1000.0), "speed_kn": (0.01, 100.0),
+    "J_z": (0.0, 10.0), "rudder_limit_deg": (0.0, 90.0), "rudder_rate_deg_s": (0.01, 1000.0),
+    "speed_kn": (0.01, 100.0),
 }
+NON_DIMENSIONAL = (-100.0, 100.0)  # the bounds of every coefficient BOUNDS does not name
 BOUND_REASON = {
     "L": "m", "B": "m", "d": "m", "displacement": "m3", "x_G": "m", "D_P": "m", "H_R": "m",
     "A_R": "m2", "rho": "kg/m3", "k_zz": "the radius of gyration over L",
@@ -121,14 +123,6 @@ BOUND_REASON = {
     "not negative", "J_z": "non-dimensional added inertia, not negative",
     "rudder_rate_deg_s": "deg/s", "speed_kn": "kn", "rudder_limit_deg": "deg",
 }
-TABLE_OF = {key: table for table, keys in SCHEMA.items() for key in keys}
-
-
-def _bounds(key: str) -> tuple[float, float]:
-    """The range a coefficient must lie in (:data:`BOUNDS`; |x| <= 100 for the rest)."""
-    if key == "rudder_limit_deg":
-        return (0.0, 90.0)
-    return BOUNDS.get(key, (-100.0, 100.0))
 
 
 def _coefficient(source: str, table: str, key: str, raw: Any, positive: bool) -> tuple[float, str]:
@@ -150,6 +144,11 @@ def _coefficient(source: str, table: str, key: str, raw: Any, positive: bool) ->
         raise ScenarioError(f"{where}: must be finite, got {value}")
     if positive and value <= 0:
         raise ScenarioError(f"{where}: must be positive, got {value:g}")
+    low, high = BOUNDS.get(key, NON_DIMENSIONAL)
+    if not low <= value <= high:
+        raise ScenarioError(f"{where}: must be in [{low:g}, {high:g}] "
+                            f"({BOUND_REASON.get(key, 'a non-dimensional coefficient')}), "
+                            f"got {value:g}")
     if not isinstance(origin, str):
         raise ScenarioError(f"{where}.source: expected a string")
     return value, origin
@@ -177,12 +176,6 @@ def parse_mmg(data: dict[str, Any], source: str) -> MMGShip:
             if key not in t:
                 raise ScenarioError(f"{source}: {table}.{key}: missing")
             values[key], sources[key] = _coefficient(source, table, key, t[key], positive)
-    for key, value in values.items():
-        table, (low, high) = TABLE_OF[key], _bounds(key)
-        if not low <= value <= high:
-            raise ScenarioError(f"{source}: {table}.{key}: must be in [{low:g}, {high:g}] "
-                                f"({BOUND_REASON.get(key, 'a non-dimensional coefficient')}"
-                                f"), got {value:g}")
     if abs(values["x_G"]) > values["L"] / 2:
         raise ScenarioError(f"{source}: principal.x_G: must be within the hull, |x_G| <= L/2 "
                             f"= {values['L'] / 2:g} m, got {values['x_G']:g}")

@@ -169,6 +169,13 @@ class _Table:
         return tuple(out)
 
 
+def _direction(t: _Table) -> float:
+    """A table's ``direction_deg`` (rad; a range in generator files), one turn either way
+    at most, as headings are."""
+    return t.number("direction_deg", 0.0, "direction", degrees=True,
+                    at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG)
+
+
 def _current(t: _Table) -> CurrentParams:
     r = t.r
     kind = r.string("type", "uniform", tuple(_CURRENT_KEYS))
@@ -197,8 +204,7 @@ def _current(t: _Table) -> CurrentParams:
         return CurrentParams(speed=speed, center=r.point("center", (0.0, 0.0)),
                              radius=t.number("radius", 1.0, positive=True),
                              clockwise=rotation == "cw", **common)
-    direction = t.number("direction_deg", 0.0, "direction", degrees=True,
-                     at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG)
+    direction = _direction(t)
     if kind == "uniform":
         return CurrentParams(speed=speed, direction=direction, **common)
     return CurrentParams(speed=speed, direction=direction,
@@ -255,8 +261,7 @@ def _wind(t: _Table) -> WindParams:
     row = vessels[vessel]
     return WindParams(
         speed=t.number("speed", 0.0, nonnegative=True, at_most=lim.MAX_WIND_SPEED),
-        direction=t.number("direction_deg", 0.0, "direction", degrees=True,
-                     at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG),
+        direction=_direction(t),
         coefficients=coefficients,
         c_x=t.number("c_x", d.c_x, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
         c_y=t.number("c_y", d.c_y, nonnegative=True, at_most=lim.MAX_COEFFICIENT),
@@ -295,8 +300,7 @@ def _waves(t: _Table) -> WaveParams:
         peak_period=t.number("peak_period", d.peak_period, positive=True,
                              at_least=lim.WAVE_PERIOD[0], at_most=lim.WAVE_PERIOD[1]),
         gamma=t.number("gamma", d.gamma, at_least=1.0, at_most=7.0),
-        direction=t.number("direction_deg", 0.0, "direction", degrees=True,
-                     at_least=-lim.MAX_HEADING_DEG, at_most=lim.MAX_HEADING_DEG),
+        direction=_direction(t),
         spreading=t.number("spreading", 0.0, nonnegative=True),
         components=r.integer("components", d.components, minimum=1,
                              maximum=lim.MAX_COMPONENTS), band=band,

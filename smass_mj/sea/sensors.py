@@ -33,8 +33,8 @@ def noisy_ranges(ranges: np.ndarray, max_range: float, noise: np.ndarray, normal
 
     ``noise`` (E, 4): each environment's (rel, floor, p_drop, p_false) with
     p_drop + p_false <= 1. A beam that hits nothing (``max_range``) gets no range noise:
-    it stays a miss unless a false return is drawn. ``normal`` (E, >= B) and ``uniform`` (E, >= B): column b the
-    noise and the dropout / false-return draw of beam b.
+    it stays a miss unless a false return is drawn. ``normal`` (E, >= B) and ``uniform``
+    (E, >= B): column b the noise and the dropout / false-return draw of beam b.
     """
     for e in range(ranges.shape[0]):
         rel, floor, p_drop, p_false = noise[e, 0], noise[e, 1], noise[e, 2], noise[e, 3]

@@ -14,13 +14,13 @@ is then exactly the still-water one). It runs, per decision:
    added to the steering gear's plan as :func:`~smass_mj.stages.sea_forcing.merge_plan`
    does);
 3. :meth:`SeaStages.current_at_hulls` (after the progress stage has moved the clocks
-   on): the current where each hull now is, for the encounters stage, which compares the ships' speeds through the water
-   and predicts their closest approach over ground;
+   on): the current where each hull now is, for the encounters stage, which compares the
+   ships' speeds through the water and predicts their closest approach over ground;
 4. :meth:`SeaStages.measure` (after termination): what the policy observes, from the true
    state: noisy, held and delayed ranges, the noisy own pose, and the target ships'
    AIS-like reports (:class:`~smass_mj.stages.sea_sensing.Sensing`; each reports its
-   speed through the water, which the measured state adds the current to), with the target's
-   distance and bearing and the target ships' encounters recomputed from them. Progress,
+   speed through the water, which the measured state adds the current to), with the
+   target's distance and bearing and the target ships' encounters recomputed from them. Progress,
    collisions, rewards, termination and the infos read the true state; only the
    observation reads :attr:`SeaStages.measured`.
 

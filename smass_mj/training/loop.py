@@ -117,22 +117,19 @@ def run_training(
         config = load_config(run.config_path, overrides=overrides)
         if algo is not None and algo != config.algorithm:
             raise ConfigError(f"{run.path}: run uses {config.algorithm!r}, not {algo!r}")
+        if config.scenario:  # a run of an older version may hold a relative path
+            config.scenario = anchored_scenarios(config.scenario)
         if scenario_spec is not None and config.scenario is not None and \
-                anchored_scenarios(scenario_spec) != anchored_scenarios(config.scenario):
+                anchored_scenarios(scenario_spec) != config.scenario:
             raise ConfigError(
                 f"{run.path}: run uses scenario {config.scenario!r}, not {scenario_spec!r}"
             )
-        if config.scenario:  # a run of an older version may hold a relative path
-            config.scenario = anchored_scenarios(config.scenario)
         if run.checkpoint_path.exists():
             checkpoint = load_checkpoint(run.checkpoint_path)
-            _check_scenario_files(checkpoint, config, run)
-            try:  # a diverged checkpoint would train on NaN and blame the next one
-                check_values(policy_from_checkpoint(checkpoint)[1], "the policy")
-            except PolicyError as e:
-                raise ConfigError(f"{run.checkpoint_path}: {e}; nothing to resume from "
-                                  "(start a new run, or restore an earlier checkpoint)"
-                                  ) from None
+            diverged = _non_finite_policy(checkpoint)  # would train on NaN, blame the next
+            if diverged:
+                raise ConfigError(f"{run.checkpoint_path}: {diverged}; nothing to resume "
+                                  "from (start a new run, or restore an earlier checkpoint)")
     else:
         config = load_config(config_file, algo, overrides)
         config.scenario = scenario_spec or config.scenario
@@ -164,6 +161,8 @@ def run_training(
     seed_everything(config.seed)
     env_resets = int(checkpoint["loop"]["env_resets"]) if checkpoint else 0
     scenario_files = scenario_digest(config.scenario or "")  # what the envs now load
+    if checkpoint is not None:
+        _check_scenario_files(checkpoint, scenario_files, run)
     envs = _make_envs(make_env, config, _env_seed(config.seed, env_resets))
     try:
         if checkpoint is not None:  # before config.toml records the overrides
@@ -318,13 +317,12 @@ def _train(
         nonlocal best_bytes
         tb.write()
         state = payload()
-        try:  # the check an exported policy passes
-            check_values(policy_from_checkpoint(state)[1], "the policy")
-        except PolicyError as e:
+        diverged = _non_finite_policy(state)
+        if diverged:
             raise TrainingDiverged(
-                f"training diverged by step {trainer.global_step}: {e}; {run.path} keeps its "
-                "last finite checkpoint (lower algo.learning_rate or algo.reward_scale, or "
-                "resume from it)") from None
+                f"training diverged by step {trainer.global_step}: {diverged}; {run.path} "
+                "keeps its last finite checkpoint (lower algo.learning_rate or "
+                "algo.reward_scale, or resume from it)")
         if best_bytes is not None:
             write_checkpoint_bytes(run.best_path, best_bytes)
             best_bytes = None
@@ -492,11 +490,21 @@ def _round_to_updates(config: TrainConfig, source: str) -> None:
         config.run.total_steps = rounded
 
 
-def _check_scenario_files(checkpoint: dict[str, Any], config: TrainConfig, run: RunDir
+def _non_finite_policy(checkpoint: dict[str, Any]) -> str:
+    """Why the checkpoint's policy fails the value check an exported policy passes (NaN
+    or infinite weights, negative variances); '' if it passes."""
+    try:
+        check_values(policy_from_checkpoint(checkpoint)[1], "the policy")
+    except PolicyError as e:
+        return str(e)
+    return ""
+
+
+def _check_scenario_files(checkpoint: dict[str, Any], now: dict[str, str], run: RunDir
                           ) -> None:
     """ConfigError when a scenario file the checkpoint's run trained on is gone or has
-    changed: a resumed run trains on what it started with."""
-    now = scenario_digest(config.scenario or "")
+    changed (``now``: the files' digests as they are): a resumed run trains on what it
+    started with."""
     for path, digest in dict(checkpoint.get("scenario_files") or {}).items():
         if now.get(path) != digest:
             state = "changed" if path in now else "gone or unreadable"

@@ -151,9 +151,10 @@ class RunDir:
                     header = f.readline().strip()
         except (OSError, UnicodeDecodeError, ValueError):
             config, header = {}, None
-        ours = {"algorithm", "scenario", "run", "algo"} <= set(config) and (
-            header is not None and (header == "" or header.split(",")[:2] == ["step", "update"]))
-        if not ours:
+        ours_config = {"algorithm", "scenario", "run", "algo"} <= set(config)
+        ours_metrics = header == "" or (  # older versions had fewer columns after these
+            header is not None and header.split(",")[:2] == list(METRICS_COLUMNS[:2]))
+        if not (ours_config and ours_metrics):
             raise ConfigError(f"{self.path}: holds a config.toml (or metrics.csv) that is not a "
                               "smass-mj run's and no checkpoint.pt; nothing written: choose an "
                               "empty or new --out")
